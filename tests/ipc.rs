@@ -522,3 +522,109 @@ fn adcs_ps_reports_and_removes_a_dead_runs_entry() {
     let o = adcs(&args).output().unwrap();
     assert_eq!(o.status.code(), Some(2), "{}", describe(&args, &o));
 }
+
+/// Every process whose command line has `--run RUN_ID`.
+fn processes_of_run(run_id: &str) -> Vec<u32> {
+    std::fs::read_dir("/proc")
+        .unwrap()
+        .flatten()
+        .filter_map(|e| {
+            let pid: u32 = e.file_name().to_str()?.parse().ok()?;
+            let cmdline = std::fs::read(e.path().join("cmdline")).ok()?;
+            let args: Vec<&[u8]> = cmdline.split(|b| *b == 0).collect();
+            args.windows(2)
+                .any(|a| a[0] == b"--run" && a[1] == run_id.as_bytes())
+                .then_some(pid)
+        })
+        .collect()
+}
+
+/// Waits up to `limit` for `child` to exit.
+fn wait_with_limit(child: &mut std::process::Child, limit: Duration) -> std::process::ExitStatus {
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            return status;
+        }
+        assert!(
+            start.elapsed() < limit,
+            "the run did not stop within {limit:?} of SIGINT"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Real-time factor of the interrupted runs: 1200 simulated seconds take 30 s of wall time, so
+/// the SIGINT after `INTERRUPT_AFTER` lands in the middle of the run on any machine.
+const INTERRUPT_SPEED: &str = "40";
+const INTERRUPT_AFTER: Duration = Duration::from_secs(4);
+/// A node finishes its step and the recorder its file well within this (launcher grace: 10 s).
+const STOP_LIMIT: Duration = Duration::from_secs(20);
+
+#[test]
+fn sigint_stops_both_transports_cleanly_with_the_recording_finalised() {
+    let dir = out_dir("sigint");
+    let scenario = shortened("roll30.toml", 1200.0, &dir);
+    for transport in ["inproc", "ipc"] {
+        let out = dir.join(transport);
+        let out_s = out.to_string_lossy().to_string();
+        let mut child = adcs(&[
+            "run",
+            &scenario,
+            "--out",
+            &out_s,
+            "--transport",
+            transport,
+            "--speed",
+            INTERRUPT_SPEED,
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+        let pid = child.id();
+        std::thread::sleep(INTERRUPT_AFTER);
+        let run_id = (transport == "ipc").then(|| registered_run(pid).expect("run registered"));
+        // SIGINT to the launcher only, as a script or a scheduler would send it (a terminal's
+        // Ctrl-C reaches the whole process group): the launcher must pass it on.
+        assert!(
+            Command::new("kill")
+                .args(["-INT", &pid.to_string()])
+                .status()
+                .unwrap()
+                .success()
+        );
+        let status = wait_with_limit(&mut child, STOP_LIMIT);
+        let output = child.wait_with_output().unwrap();
+        let what = describe(&["run", transport, "then SIGINT"], &output);
+        assert!(!status.success(), "an interrupted run must fail: {what}");
+        assert!(
+            String::from_utf8_lossy(&output.stderr).contains("stopped before the end (Ctrl-C)"),
+            "{what}"
+        );
+        // Nothing is lost: the summary says how far it got, and the recording is complete up to
+        // there (every step of the truth channel, in order, readable to the end).
+        let s = summary(&out);
+        assert_eq!(s["completed"], false, "{what}");
+        let steps = s["steps"].as_u64().unwrap();
+        assert!(steps > 0 && steps < 1200, "{steps} steps: {what}");
+        let truth = recorded_steps(&out.join("run.mcap"), "/truth");
+        assert!(
+            truth.len() as u64 + 1 >= steps && !truth.is_empty(),
+            "{transport}: {} truth messages for {steps} steps",
+            truth.len()
+        );
+        assert_eq!(truth, (0..truth.len() as u64).collect::<Vec<_>>());
+        let summary_of_file = mcap::Summary::read(&std::fs::read(out.join("run.mcap")).unwrap());
+        assert!(
+            summary_of_file.is_ok_and(|x| x.is_some()),
+            "{transport}: the recording was not finalised (no MCAP summary section)"
+        );
+        if let Some(run_id) = run_id {
+            // No node of the run survives its launcher (an orphan would have been re-parented,
+            // so look for the run id on every command line), and no shared memory is left.
+            assert_eq!(processes_of_run(&run_id), Vec::<u32>::new());
+            assert_eq!(shm_left_by(pid), Vec::<String>::new());
+        }
+    }
+}

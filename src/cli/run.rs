@@ -80,49 +80,108 @@ pub fn scenario(cmd: &ScenarioCommand) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Progress on stderr (when it is a terminal) and optional pacing to wall-clock time.
-struct Progress<'a> {
-    observers: Fanout<'a>,
+/// The progress line on stderr (only when stderr is a terminal), the same for both transports:
+/// a bar, simulated time, speed as a factor of real time and the estimated time to the end.
+pub(crate) struct ProgressLine {
+    label: &'static str,
     total_steps: u64,
     dt_s: f64,
     start: Instant,
-    last_print: Instant,
-    speed: Option<f64>,
+    last_print: Option<Instant>,
     show: bool,
+}
+
+impl ProgressLine {
+    /// How often the line is redrawn.
+    const PERIOD: Duration = Duration::from_millis(200);
+
+    pub(crate) fn new(label: &'static str, total_steps: u64, dt_s: f64, start: Instant) -> Self {
+        Self {
+            label,
+            total_steps,
+            dt_s,
+            start,
+            last_print: None,
+            show: std::io::stderr().is_terminal(),
+        }
+    }
+
+    /// Steps `0..=step` are done.
+    pub(crate) fn update(&mut self, step: u64) {
+        if !self.show || self.last_print.is_some_and(|t| t.elapsed() < Self::PERIOD) {
+            return;
+        }
+        self.last_print = Some(Instant::now());
+        eprint!("\r{} ", self.text(step, self.start.elapsed().as_secs_f64()));
+    }
+
+    /// The line after `step` with `wall_s` elapsed.
+    fn text(&self, step: u64, wall_s: f64) -> String {
+        let done_steps = (step + 1).min(self.total_steps);
+        let done = done_steps as f64 / self.total_steps.max(1) as f64;
+        let sim_s = done_steps as f64 * self.dt_s;
+        let eta_s = if done > 0.0 {
+            wall_s * (1.0 - done) / done
+        } else {
+            0.0
+        };
+        const WIDTH: usize = 30;
+        let filled = ((done * WIDTH as f64) as usize).min(WIDTH);
+        format!(
+            "[{}] [{}{}] {:>5.1}%  t = {} of {}  {:.0}× real time  ETA {:.0} s",
+            self.label,
+            "#".repeat(filled),
+            " ".repeat(WIDTH - filled),
+            done * 100.0,
+            clock(sim_s),
+            clock(self.total_steps as f64 * self.dt_s),
+            sim_s / wall_s.max(1e-9),
+            eta_s
+        )
+    }
+
+    /// Ends the line (if one was drawn); also done on drop, so an early error starts on a
+    /// fresh line.
+    pub(crate) fn finish(&mut self) {
+        if self.show && self.last_print.take().is_some() {
+            eprintln!();
+        }
+    }
+}
+
+impl Drop for ProgressLine {
+    fn drop(&mut self) {
+        self.finish();
+    }
+}
+
+/// Simulated time as `h:mm:ss`.
+fn clock(t_s: f64) -> String {
+    let s = t_s.max(0.0).round() as u64;
+    format!("{}:{:02}:{:02}", s / 3600, s / 60 % 60, s % 60)
+}
+
+/// Feeds the observers, paces to wall-clock time when asked and draws the progress line.
+struct Progress<'a> {
+    observers: Fanout<'a>,
+    line: ProgressLine,
+    dt_s: f64,
+    start: Instant,
+    speed: Option<f64>,
 }
 
 impl Observer for Progress<'_> {
     fn on_step(&mut self, m: &StepMessages<'_>) -> Result<(), String> {
         self.observers.on_step(m)?;
-        let sim_s = (m.step + 1) as f64 * self.dt_s;
         if let Some(factor) = self.speed {
+            let sim_s = (m.step + 1) as f64 * self.dt_s;
             let due = Duration::from_secs_f64(sim_s / factor);
             let elapsed = self.start.elapsed();
             if due > elapsed {
                 std::thread::sleep(due - elapsed);
             }
         }
-        if self.show && self.last_print.elapsed() > Duration::from_millis(200) {
-            self.last_print = Instant::now();
-            let wall = self.start.elapsed().as_secs_f64();
-            let done = (m.step + 1) as f64 / self.total_steps as f64;
-            let eta = if done > 0.0 {
-                wall * (1.0 - done) / done
-            } else {
-                0.0
-            };
-            let width = 30;
-            let filled = (done * width as f64) as usize;
-            eprint!(
-                "\r[{}{}] {:>5.1}%  t = {:.0} s  {:.0}× real time  ETA {:.0} s ",
-                "#".repeat(filled),
-                " ".repeat(width - filled.min(width)),
-                done * 100.0,
-                sim_s,
-                sim_s / wall.max(1e-9),
-                eta
-            );
-        }
+        self.line.update(m.step);
         Ok(())
     }
 }
@@ -137,6 +196,7 @@ struct Outcome {
 
 fn run_inproc(
     name: &str,
+    text: &str,
     scenario: &Scenario,
     out: &Path,
     speed: Option<f64>,
@@ -151,22 +211,18 @@ fn run_inproc(
     let mut metrics = Metrics::default();
     let mcap_path = out.join("run.mcap");
     let mut recorder =
-        Recorder::create_for_run(&mcap_path, scenario, name).map_err(Failure::Run)?;
+        Recorder::create_for_run(&mcap_path, scenario, name, text).map_err(Failure::Run)?;
     let start = Instant::now();
     let result = {
         let mut progress = Progress {
             observers: Fanout(vec![&mut metrics, &mut recorder]),
-            total_steps: scenario.steps(),
+            line: ProgressLine::new("inproc", scenario.steps(), scenario.simulation.dt_s, start),
             dt_s: scenario.simulation.dt_s,
             start,
-            last_print: start,
             speed,
-            show: std::io::stderr().is_terminal(),
         };
         let r = engine.run(&mut progress, &stop);
-        if progress.show {
-            eprintln!();
-        }
+        progress.line.finish();
         r
     };
     let wall_s = start.elapsed().as_secs_f64();
@@ -209,7 +265,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     std::fs::create_dir_all(&out).map_err(|e| Failure::Run(format!("{}: {e}", out.display())))?;
 
     let outcome = match args.transport {
-        Transport::Inproc => run_inproc(&name, &scenario, &out, speed)?,
+        Transport::Inproc => run_inproc(&name, &text, &scenario, &out, speed)?,
         Transport::Ipc => ipc::run_ipc(&ipc::Launch {
             name: &name,
             text: &text,
@@ -244,6 +300,14 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         mode_transitions: metrics.mode_transitions.clone(),
         pointing_error: metrics.stats(|s| s.pointing_error_deg),
         estimation_error: metrics.stats(|s| s.estimation_error_deg),
+        maneuver: last_attitude_step(&scenario).and_then(|(t, from, to)| {
+            adcs_runtime::summary::maneuver_stats(&metrics.samples, t, from, to)
+        }),
+        mission: adcs_runtime::mission::mission_summary(
+            &scenario,
+            &metrics.samples,
+            &metrics.mission,
+        ),
     };
     let json = serde_json::to_string_pretty(&summary)
         .map_err(|e| Failure::Run(format!("summary: {e}")))?;
@@ -323,7 +387,6 @@ mod ipc {
     use adcs_bus::{BusError, BusNode, RunConfig, WaitPolicy};
     use adcs_node_common::{self as common, LAUNCHER};
     use adcs_runtime::{Metrics, Scenario};
-    use std::io::IsTerminal;
     use std::os::unix::process::ExitStatusExt;
     use std::path::{Path, PathBuf};
     use std::process::{Child, Command, ExitStatus, Stdio};
@@ -343,6 +406,8 @@ mod ipc {
     /// How long the children get to finish after the last step or after a failure, before the
     /// launcher kills them.
     const EXIT_GRACE: Duration = Duration::from_secs(30);
+    /// How long the children get to stop after a Ctrl-C before the launcher kills them.
+    const STOP_GRACE: Duration = Duration::from_secs(10);
     /// A run directory untouched for this long and without an alive node is a dead run's.
     const STALE_AGE: Duration = Duration::from_secs(60);
 
@@ -474,6 +539,24 @@ mod ipc {
                 }
             }
             !self.failures.is_empty()
+        }
+
+        /// Passes a stop request (SIGINT or SIGTERM to the launcher) on to every child still
+        /// running, as SIGTERM: a Ctrl-C in a terminal reaches the whole process group anyway,
+        /// but `kill -INT <launcher>` from a script or a scheduler reaches only the launcher.
+        /// Each node then leaves its loop cleanly; the recorder finalises the recording.
+        fn terminate(&mut self) {
+            for n in &mut self.nodes {
+                if n.status.is_none()
+                    && let Ok(pid) = libc::pid_t::try_from(n.child.id())
+                {
+                    // SAFETY: `kill` has no memory effects; `pid` is our own unreaped child (it
+                    // cannot have been recycled: we have not waited on it yet).
+                    unsafe {
+                        libc::kill(pid, libc::SIGTERM);
+                    }
+                }
+            }
         }
 
         fn all_ended(&self) -> bool {
@@ -624,7 +707,14 @@ mod ipc {
         )
         .err();
         let terminated = matches!(error.as_deref(), Some(TERMINATED));
-        let grace = if error.is_some() {
+        if terminated {
+            children.terminate();
+        }
+        // Stopped on request: the nodes finish their step and the recorder its file. Failed:
+        // the others are stuck waiting for the dead one, so do not wait long.
+        let grace = if terminated {
+            STOP_GRACE
+        } else if error.is_some() {
             Duration::from_secs(3)
         } else {
             EXIT_GRACE
@@ -839,9 +929,7 @@ mod ipc {
         let control = super::control::Control::new(run_id);
         let mut last_control = Instant::now();
         let total = s.steps();
-        let show = std::io::stderr().is_terminal();
-        let t0 = Instant::now();
-        let mut last_print = t0;
+        let mut line = super::ProgressLine::new("ipc", total, s.simulation.dt_s, Instant::now());
         let mut last_progress = Instant::now();
         for k in 0..total {
             // The list of step k, read up to its marker (kept across polls).
@@ -908,20 +996,9 @@ mod ipc {
                 }
             }
             last_progress = Instant::now();
-            if show && last_print.elapsed() > Duration::from_millis(200) {
-                last_print = Instant::now();
-                let done = (k + 1) as f64 / total as f64;
-                eprint!(
-                    "\r[ipc] {:>5.1}%  step {} of {total}  {:.0} steps/s ",
-                    done * 100.0,
-                    k + 1,
-                    (k + 1) as f64 / t0.elapsed().as_secs_f64().max(1e-9)
-                );
-            }
+            line.update(k);
         }
-        if show {
-            eprintln!();
-        }
+        line.finish();
         // Requests that came too late are refused, not left waiting.
         for (path, _) in control.pending() {
             control.reply(&path, false, "the run has finished its last step");
@@ -1243,4 +1320,51 @@ pub mod control {
         }
         Ok(())
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{ProgressLine, clock};
+    use std::time::Instant;
+
+    #[test]
+    fn the_progress_line_shows_simulated_time_speed_and_eta() {
+        // 1 s steps, 3600 of them; 900 done (steps 0..=899) in 30 s of wall time: a quarter
+        // done, 900 s simulated → 30× real time, 90 s to go at the same pace.
+        let line = ProgressLine::new("ipc", 3600, 1.0, Instant::now());
+        let text = line.text(899, 30.0);
+        assert!(text.starts_with("[ipc] [#######"), "{text}");
+        assert!(text.contains(" 25.0%"), "{text}");
+        assert!(text.contains("t = 0:15:00 of 1:00:00"), "{text}");
+        assert!(text.contains("30× real time"), "{text}");
+        assert!(text.ends_with("ETA 90 s"), "{text}");
+        // The last step fills the bar.
+        assert!(
+            line.text(3599, 1.0)
+                .contains(&format!("[{}]", "#".repeat(30)))
+        );
+    }
+
+    #[test]
+    fn clock_formats_hours_minutes_seconds() {
+        assert_eq!(clock(0.0), "0:00:00");
+        assert_eq!(clock(129_600.0), "36:00:00");
+        assert_eq!(clock(3_661.4), "1:01:01");
+    }
+}
+
+/// The scenario's last `attitude` event as `(t_s, previous target, new target)` (LVLH 1-2-3
+/// degrees), for the manoeuvre figures of `summary.json`.
+fn last_attitude_step(scenario: &Scenario) -> Option<(f64, [f64; 3], [f64; 3])> {
+    let mut target = scenario.control.target_euler123_deg;
+    let mut last = None;
+    let mut events: Vec<_> = scenario.timeline.iter().collect();
+    events.sort_by(|a, b| a.t_s().total_cmp(&b.t_s()));
+    for e in events {
+        if let adcs_runtime::scenario::TimelineEvent::Attitude { t_s, euler123_deg } = e {
+            last = Some((*t_s, target, *euler123_deg));
+            target = *euler123_deg;
+        }
+    }
+    last
 }

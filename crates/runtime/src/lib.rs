@@ -2,6 +2,7 @@
 //! nodes in one process, and run summaries.
 
 pub mod engine;
+pub mod lifecycle;
 pub mod recorder;
 pub mod roles;
 pub mod scenario;
