@@ -196,7 +196,6 @@ struct Outcome {
 
 fn run_inproc(
     name: &str,
-    text: &str,
     scenario: &Scenario,
     out: &Path,
     speed: Option<f64>,
@@ -211,7 +210,7 @@ fn run_inproc(
     let mut metrics = Metrics::default();
     let mcap_path = out.join("run.mcap");
     let mut recorder =
-        Recorder::create_for_run(&mcap_path, scenario, name, text).map_err(Failure::Run)?;
+        Recorder::create_for_run(&mcap_path, scenario, name).map_err(Failure::Run)?;
     let start = Instant::now();
     let result = {
         let mut progress = Progress {
@@ -265,7 +264,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     std::fs::create_dir_all(&out).map_err(|e| Failure::Run(format!("{}: {e}", out.display())))?;
 
     let outcome = match args.transport {
-        Transport::Inproc => run_inproc(&name, &text, &scenario, &out, speed)?,
+        Transport::Inproc => run_inproc(&name, &scenario, &out, speed)?,
         Transport::Ipc => ipc::run_ipc(&ipc::Launch {
             name: &name,
             text: &text,
