@@ -299,14 +299,6 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         mode_transitions: metrics.mode_transitions.clone(),
         pointing_error: metrics.stats(|s| s.pointing_error_deg),
         estimation_error: metrics.stats(|s| s.estimation_error_deg),
-        maneuver: last_attitude_step(&scenario).and_then(|(t, from, to)| {
-            adcs_runtime::summary::maneuver_stats(&metrics.samples, t, from, to)
-        }),
-        mission: adcs_runtime::mission::mission_summary(
-            &scenario,
-            &metrics.samples,
-            &metrics.mission,
-        ),
     };
     let json = serde_json::to_string_pretty(&summary)
         .map_err(|e| Failure::Run(format!("summary: {e}")))?;
@@ -1352,18 +1344,3 @@ mod tests {
     }
 }
 
-/// The scenario's last `attitude` event as `(t_s, previous target, new target)` (LVLH 1-2-3
-/// degrees), for the manoeuvre figures of `summary.json`.
-fn last_attitude_step(scenario: &Scenario) -> Option<(f64, [f64; 3], [f64; 3])> {
-    let mut target = scenario.control.target_euler123_deg;
-    let mut last = None;
-    let mut events: Vec<_> = scenario.timeline.iter().collect();
-    events.sort_by(|a, b| a.t_s().total_cmp(&b.t_s()));
-    for e in events {
-        if let adcs_runtime::scenario::TimelineEvent::Attitude { t_s, euler123_deg } = e {
-            last = Some((*t_s, target, *euler123_deg));
-            target = *euler123_deg;
-        }
-    }
-    last
-}
