@@ -277,6 +277,24 @@ fn recorded_values(mcap_path: &Path, topic: &str, field: &str) -> Vec<f64> {
         .collect()
 }
 
+/// Every `/nodes` record of a recording as `(step, node, event)`.
+fn node_events(mcap_path: &Path) -> Vec<(u64, String, String)> {
+    let bytes = std::fs::read(mcap_path).unwrap();
+    mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(|m| m.unwrap())
+        .filter(|m| m.channel.topic == "/nodes")
+        .map(|m| {
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            (
+                v["step"].as_u64().unwrap(),
+                v["node"].as_str().unwrap().to_string(),
+                v["event"].as_str().unwrap().to_string(),
+            )
+        })
+        .collect()
+}
+
 /// The 30° roll step of roll30 never gets worse than the step itself plus the overshoot of ζ = 1
 /// (thesis figs 50–51: 0.7°, rounded up), whatever the wheel set does.
 const HOTPLUG_MAX_ERROR_DEG: f64 = 31.0;
@@ -428,6 +446,33 @@ fn wheels_hot_plug_leave_and_die_in_a_running_ipc_run() {
         recorded_steps(&mcap_path, "/membership"),
         [joined, left, lost]
     );
+    // The node log: the initial nodes start at 0, each wheel node's change is at its step, and
+    // the survivors stop at the last step.
+    let events = node_events(&mcap_path);
+    let e = |step: u64, node: &str, event: &str| (step, node.to_string(), event.to_string());
+    assert!(events.contains(&e(0, "plant", "started")), "{events:?}");
+    assert!(events.contains(&e(0, "wheel-rw3", "started")), "{events:?}");
+    assert!(
+        events.contains(&e(joined, "wheel-rw5", "started")),
+        "{events:?}"
+    );
+    assert!(
+        events.contains(&e(left, "wheel-rw2", "stopped")),
+        "{events:?}"
+    );
+    assert!(events.contains(&e(lost, "wheel-rw3", "lost")), "{events:?}");
+    assert!(
+        events.contains(&e(299, "wheel-rw5", "stopped")),
+        "{events:?}"
+    );
+    assert!(
+        events.contains(&e(299, "recorder", "stopped")),
+        "{events:?}"
+    );
+    assert!(
+        !events.contains(&e(299, "wheel-rw3", "stopped")),
+        "{events:?}"
+    );
     // rw5 commands from its join step to the end; its rotor reports from the join step.
     let rw5 = recorded_steps(&mcap_path, "/wheel/5/command");
     assert_eq!(rw5, (joined..300).collect::<Vec<_>>());
@@ -494,6 +539,17 @@ fn a_killed_node_fails_the_run_with_its_name() {
         "{err}"
     );
     assert_eq!(summary(&dir)["completed"], false);
+    // The recording's node log claims no orderly stop (the launcher's error names the node; the
+    // recorder learns of the loss second-hand, see adcs_runtime::lifecycle), and names the mtq
+    // if it names anyone.
+    let events = node_events(&dir.join("run.mcap"));
+    assert!(
+        events
+            .iter()
+            .all(|(_, node, event)| event == "started" || (event == "lost" && node == "mtq")),
+        "node log of the crashed run: {events:?}"
+    );
+    assert!(events.contains(&(0, "mtq".to_string(), "started".to_string())));
     assert_eq!(shm_left_by(pid), Vec::<String>::new());
 }
 

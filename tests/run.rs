@@ -29,10 +29,10 @@ fn column(dir: &Path, name: &str) -> Vec<(f64, f64)> {
 const STEADY_STATE_BOUND_DEG: f64 = 0.1;
 
 #[test]
-fn default_scenario_rolls_30_degrees_and_holds_it() {
-    let dir = out_dir("default");
+fn roll30_rolls_30_degrees_and_holds_it() {
+    let dir = out_dir("roll30");
     let d = dir.to_string_lossy().to_string();
-    run(&["run", "--out", &d]);
+    run(&["run", &scenario("roll30.toml"), "--out", &d]);
     let s = summary(&dir);
     assert_eq!(s["completed"], true);
     assert_eq!(s["steps"], 1200);
@@ -71,7 +71,14 @@ fn same_scenario_and_seed_give_identical_bytes_at_any_pace() {
     for (i, dir) in dirs.iter().enumerate() {
         let d = dir.to_string_lossy().to_string();
         let speed = if i == 5 { "2000" } else { "max" };
-        run(&["run", "--out", &d, "--speed", speed]);
+        run(&[
+            "run",
+            &scenario("roll30.toml"),
+            "--out",
+            &d,
+            "--speed",
+            speed,
+        ]);
     }
     for file in ["timeseries.csv", "run.mcap"] {
         let first = std::fs::read(dirs[0].join(file)).unwrap();
@@ -86,7 +93,7 @@ fn same_scenario_and_seed_give_identical_bytes_at_any_pace() {
     // and a different seed gives a different run
     let other = out_dir("det-seed");
     let d = other.to_string_lossy().to_string();
-    run(&["run", "--out", &d, "--seed", "2"]);
+    run(&["run", &scenario("roll30.toml"), "--out", &d, "--seed", "2"]);
     assert_ne!(
         std::fs::read(dirs[0].join("timeseries.csv")).unwrap(),
         std::fs::read(other.join("timeseries.csv")).unwrap()

@@ -9,10 +9,14 @@ mod analyze;
 mod bench;
 mod distortion;
 mod env;
+mod export;
+mod montecarlo;
 mod orbit;
+mod replay;
 mod report;
 mod run;
 mod sensor;
+mod study;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -66,6 +70,14 @@ enum Command {
     Scenario(run::ScenarioCommand),
     /// Figures of a recorded run (PNG and SVG) and an HTML page with its summary.
     Report(report::ReportArgs),
+    /// Feed one node the inputs recorded in a run and compare its outputs with the recorded
+    /// ones, bit for bit.
+    Replay(replay::ReplayArgs),
+    /// List the channels of a recording, or export one as JSON lines or CSV.
+    Export(export::ExportArgs),
+    /// The recorded test fixtures of `tests/fixtures/` (`regen` records them again).
+    #[command(subcommand)]
+    Fixtures(replay::FixturesCommand),
     /// The torque distortion 𝔻 = D·Dᵀ of the dot distribution for a wheel assembly, its effect on
     /// ωn and ζ (eq. 157–159) and a linearised closed-loop stability check.
     Distortion(distortion::DistortionArgs),
@@ -83,6 +95,13 @@ enum Command {
     /// Analyses of the disturbance environment (the optimal pitch study of §6.4).
     #[command(subcommand)]
     Analyze(analyze::AnalyzeCommand),
+    /// Control studies that are not full runs: detumbling (table 8), desaturation (figs 65–66).
+    #[command(subcommand)]
+    Study(study::StudyCommand),
+    /// Monte Carlo campaigns: plan, run shards (locally or as a Slurm array), status, merge,
+    /// rerun one run.
+    #[command(subcommand, name = "montecarlo")]
+    MonteCarlo(montecarlo::MonteCarloCommand),
     /// List the running `--transport ipc` runs and their nodes (dead runs are cleaned up).
     Ps,
     /// Hot-plug wheels into a running `--transport ipc` run.
@@ -97,12 +116,17 @@ pub fn main() -> ExitCode {
         Command::Run(args) => run::run(&args),
         Command::Scenario(cmd) => run::scenario(&cmd),
         Command::Report(args) => report::run(&args),
+        Command::Replay(args) => replay::run(&args),
+        Command::Export(args) => export::run(&args),
+        Command::Fixtures(cmd) => replay::fixtures(&cmd),
         Command::Distortion(args) => distortion::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Orbit(args) => orbit::run(&args),
         Command::Env(cmd) => env::run(&cmd),
         Command::Sensor(cmd) => sensor::run(&cmd),
         Command::Analyze(cmd) => analyze::run(&cmd),
+        Command::Study(cmd) => study::run(&cmd),
+        Command::MonteCarlo(cmd) => montecarlo::run(&cmd),
         Command::Ps => run::control::ps(),
         Command::Wheel(cmd) => run::control::wheel(&cmd),
     };

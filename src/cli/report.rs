@@ -6,7 +6,9 @@
 use super::{Failure, plot_failure};
 use adcs_attitude::{from_thesis, rotation_angle};
 use adcs_environment::{Epoch, frames, gmst_rad};
-use adcs_plot::{Axis, Figure, LegendPos, Panel, Rgb, Series, Shade, to_png, to_svg};
+use adcs_plot::{
+    Axis, Figure, LegendPos, LineStyle, Marker, Panel, Rgb, Series, Shade, to_png, to_svg,
+};
 use adcs_runtime::summary::euler123_in_lvlh_rad;
 use clap::Args;
 use nalgebra::Vector3;
@@ -43,7 +45,24 @@ struct Record {
     lon_deg: Vec<f64>,
     /// Per wheel id: (t, momentum N m s).
     wheel_momentum: BTreeMap<u64, (Vec<f64>, Vec<f64>)>,
+    /// Mode manager flags (`ModeState::flags`), one per truth step.
+    mode_flags: Vec<u32>,
+    /// Wheel momentum in body axes Σ hₗ aₗ from the wheel nodes' reports: (t, [x, y, z]).
+    wheel_body: (Vec<f64>, [Vec<f64>; 3]),
+    /// SAR targets (`/views/sar_target`): longitudes and latitudes \[deg\].
+    sar_lon_deg: Vec<f64>,
+    sar_lat_deg: Vec<f64>,
 }
+
+/// Panel title of a figure whose channels are absent from the recording.
+const NO_DATA: &str = "no data in this recording";
+
+/// Mode-manager flags of the control laws (`adcs_fsw::modes::FLAG_*`, thesis table 10).
+const FLAG_LAWS: [(u32, &str); 3] = [
+    (1 << 0, "detumbling (B-dot, magnetorquers)"),
+    (1 << 1, "PD regulation (wheels)"),
+    (1 << 2, "desaturation (magnetorquers)"),
+];
 
 fn f64s<const N: usize>(v: &Value, key: &str) -> Option<[f64; N]> {
     let a = v.get(key)?.as_array()?;
@@ -62,6 +81,9 @@ fn read(path: &Path) -> Result<Record, Failure> {
     let mut rec = Record::default();
     let mut attitude: BTreeMap<u64, Value> = BTreeMap::new();
     let mut modes: BTreeMap<u64, u32> = BTreeMap::new();
+    let mut flags: BTreeMap<u64, u32> = BTreeMap::new();
+    // Σ hₗ aₗ per step, summed in file order (wheel id order within a step).
+    let mut body: BTreeMap<u64, [f64; 3]> = BTreeMap::new();
     let mut sensors: BTreeMap<u64, u32> = BTreeMap::new();
     let mut truths: Vec<(u64, u64, Value)> = Vec::new();
     for message in stream {
@@ -79,6 +101,22 @@ fn read(path: &Path) -> Result<Record, Failure> {
             }
             "/modes" => {
                 modes.insert(step, v["main_mode"].as_u64().unwrap_or(0) as u32);
+                flags.insert(step, v["flags"].as_u64().unwrap_or(0) as u32);
+            }
+            "/views/sar_target" => {
+                if let (Some(lon), Some(lat)) = (v["longitude"].as_f64(), v["latitude"].as_f64()) {
+                    rec.sar_lon_deg.push(lon);
+                    rec.sar_lat_deg.push(lat);
+                }
+            }
+            t if t.starts_with("/wheel/") && t.ends_with("/status") => {
+                if let (Some(axis), Some(h)) = (f64s::<3>(&v, "axis_b"), v["momentum_nms"].as_f64())
+                {
+                    let sum = body.entry(step).or_insert([0.0; 3]);
+                    for i in 0..3 {
+                        sum[i] += h * axis[i];
+                    }
+                }
             }
             "/sensors" => {
                 sensors.insert(step, v["valid"].as_u64().unwrap_or(0) as u32);
@@ -105,6 +143,12 @@ fn read(path: &Path) -> Result<Record, Failure> {
     };
     for (t, _) in rec.wheel_momentum.values_mut() {
         t.iter_mut().for_each(|s| *s *= dt);
+    }
+    for (step, h) in &body {
+        rec.wheel_body.0.push(*step as f64 * dt);
+        for (column, hi) in rec.wheel_body.1.iter_mut().zip(h) {
+            column.push(*hi);
+        }
     }
     for (step, log_time, v) in &truths {
         let (Some(q), Some(w), Some(r), Some(vel)) = (
@@ -143,6 +187,7 @@ fn read(path: &Path) -> Result<Record, Failure> {
         );
         rec.eclipse.push(v["eclipse"].as_f64().unwrap_or(0.0));
         rec.main_mode.push(modes.get(step).copied().unwrap_or(0));
+        rec.mode_flags.push(flags.get(step).copied().unwrap_or(0));
         rec.sensors_valid
             .push(sensors.get(step).copied().unwrap_or(0));
         let epoch = Epoch::from_unix_seconds(*log_time as f64 * 1e-9);
@@ -253,6 +298,28 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
         "Control and estimation errors; ε timeline".into(),
     ));
 
+    // Control laws in force and ε (fig. 82): one on/off level per law, from the mode flags.
+    let mut laws = Panel::new(x(), Axis::linear("control law (offset: on = upper level)"));
+    for (k, (bit, name)) in FLAG_LAWS.iter().enumerate() {
+        let y: Vec<f64> = rec
+            .mode_flags
+            .iter()
+            .map(|f| k as f64 * 1.5 + f64::from(u8::from(f & bit != 0)))
+            .collect();
+        laws = laws.series(series(name, t, &y)?.step());
+    }
+    let eps = Panel::new(x(), Axis::log10("ε = 1000·trace(P)"))
+        .series(series("ε", t, &rec.epsilon)?)
+        .legend(LegendPos::None);
+    let fig = Figure::new(1100, 800, "Control laws and ε")
+        .map_err(plot_failure)?
+        .panel(laws)
+        .panel(eps);
+    out.push((
+        save(&fig, dir, "control_laws")?,
+        "Control laws in force (mode flags) and the ε timeline".into(),
+    ));
+
     // Sensor on/off timeline (fig. 84).
     let names = [
         "orbit",
@@ -303,12 +370,24 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
     for (id, (wt, h)) in &rec.wheel_momentum {
         wheels = wheels.series(series(&format!("wheel {id}"), wt, h)?);
     }
-    let fig = Figure::new(1100, 500, "Reaction-wheel momentum")
+    let mut body = Panel::new(x(), Axis::linear("wheel momentum in body axes [N m s]"));
+    for (i, name) in ["x", "y", "z"].iter().enumerate() {
+        body = body.series(series(name, &rec.wheel_body.0, &rec.wheel_body.1[i])?);
+    }
+    // A recording without wheels (or without their channels) still gets its figure.
+    if rec.wheel_momentum.is_empty() {
+        wheels = wheels.title(NO_DATA);
+    }
+    if rec.wheel_body.0.is_empty() {
+        body = body.title(NO_DATA).legend(LegendPos::None);
+    }
+    let fig = Figure::new(1100, 800, "Reaction-wheel momentum")
         .map_err(plot_failure)?
-        .panel(wheels);
+        .panel(wheels)
+        .panel(body);
     out.push((
         save(&fig, dir, "wheels")?,
-        "Reaction-wheel momentum, one curve per wheel".into(),
+        "Reaction-wheel momentum: each rotor (wheel space) and Σ hₗ aₗ (body space)".into(),
     ));
 
     // Ground track on the land outline.
@@ -374,10 +453,26 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
             .width_px(2.0)
             .map_err(plot_failure)?,
     );
-    let fig = Figure::new(1100, 600, "Ground track")
+    if !rec.sar_lon_deg.is_empty() {
+        map = map.series(
+            Series::new(
+                "SAR target",
+                rec.sar_lon_deg.clone(),
+                rec.sar_lat_deg.clone(),
+            )
+            .map_err(plot_failure)?
+            .color(Rgb::SKY_BLUE)
+            .line(LineStyle::None)
+            .marker(Marker::Cross),
+        );
+    }
+    let fig = Figure::new(1100, 600, "Ground track and SAR targets")
         .map_err(plot_failure)?
         .panel(map);
-    out.push((save(&fig, dir, "ground_track")?, "Ground track".into()));
+    out.push((
+        save(&fig, dir, "ground_track")?,
+        "Ground track and SAR targets on the land outline".into(),
+    ));
     Ok(out)
 }
 

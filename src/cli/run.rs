@@ -2,7 +2,7 @@
 
 use super::Failure;
 use adcs_runtime::{
-    DEFAULT_SCENARIO, DEFAULT_SCENARIO_NAME, Engine, Fanout, Metrics, Observer, Recorder, Scenario,
+    Engine, Fanout, MISSION_SCENARIO, MISSION_SCENARIO_NAME, Metrics, Observer, Recorder, Scenario,
     StepMessages, Summary,
 };
 use clap::{Args, Subcommand, ValueEnum};
@@ -24,7 +24,8 @@ pub enum Transport {
 
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// Scenario file (TOML). Default: the embedded scenarios/roll30.toml.
+    /// Scenario file (TOML). Default: the embedded scenarios/infante_mission.toml (the 36-hour
+    /// mission of thesis ch. 12).
     scenario: Option<PathBuf>,
     /// Output directory (default: `runs/SCENARIO-seedN`).
     #[arg(long)]
@@ -58,8 +59,8 @@ fn load(path: Option<&PathBuf>) -> Result<(String, String, Scenario), Failure> {
                 .map_err(|e| Failure::Input(format!("{}: {e}", p.display())))?,
         ),
         None => (
-            DEFAULT_SCENARIO_NAME.to_string(),
-            DEFAULT_SCENARIO.to_string(),
+            MISSION_SCENARIO_NAME.to_string(),
+            MISSION_SCENARIO.to_string(),
         ),
     };
     let scenario = Scenario::parse(&name, &text).map_err(|e| Failure::Input(e.to_string()))?;
@@ -196,6 +197,7 @@ struct Outcome {
 
 fn run_inproc(
     name: &str,
+    text: &str,
     scenario: &Scenario,
     out: &Path,
     speed: Option<f64>,
@@ -210,7 +212,7 @@ fn run_inproc(
     let mut metrics = Metrics::default();
     let mcap_path = out.join("run.mcap");
     let mut recorder =
-        Recorder::create_for_run(&mcap_path, scenario, name).map_err(Failure::Run)?;
+        Recorder::create_for_run(&mcap_path, scenario, name, text).map_err(Failure::Run)?;
     let start = Instant::now();
     let result = {
         let mut progress = Progress {
@@ -257,14 +259,16 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         .scenario
         .as_ref()
         .and_then(|p| p.file_stem())
-        .map_or("roll30".to_string(), |s| s.to_string_lossy().to_string());
+        .map_or("infante_mission".to_string(), |s| {
+            s.to_string_lossy().to_string()
+        });
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("runs").join(format!("{stem}-seed{}", scenario.simulation.seed))
     });
     std::fs::create_dir_all(&out).map_err(|e| Failure::Run(format!("{}: {e}", out.display())))?;
 
     let outcome = match args.transport {
-        Transport::Inproc => run_inproc(&name, &scenario, &out, speed)?,
+        Transport::Inproc => run_inproc(&name, &text, &scenario, &out, speed)?,
         Transport::Ipc => ipc::run_ipc(&ipc::Launch {
             name: &name,
             text: &text,
@@ -299,6 +303,14 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         mode_transitions: metrics.mode_transitions.clone(),
         pointing_error: metrics.stats(|s| s.pointing_error_deg),
         estimation_error: metrics.stats(|s| s.estimation_error_deg),
+        maneuver: last_attitude_step(&scenario).and_then(|(t, from, to)| {
+            adcs_runtime::summary::maneuver_stats(&metrics.samples, t, from, to)
+        }),
+        mission: adcs_runtime::mission::mission_summary(
+            &scenario,
+            &metrics.samples,
+            &metrics.mission,
+        ),
     };
     let json = serde_json::to_string_pretty(&summary)
         .map_err(|e| Failure::Run(format!("summary: {e}")))?;
@@ -1313,6 +1325,22 @@ pub mod control {
     }
 }
 
+/// The scenario's last `attitude` event as `(t_s, previous target, new target)` (LVLH 1-2-3
+/// degrees), for the manoeuvre figures of `summary.json`.
+fn last_attitude_step(scenario: &Scenario) -> Option<(f64, [f64; 3], [f64; 3])> {
+    let mut target = scenario.control.target_euler123_deg;
+    let mut last = None;
+    let mut events: Vec<_> = scenario.timeline.iter().collect();
+    events.sort_by(|a, b| a.t_s().total_cmp(&b.t_s()));
+    for e in events {
+        if let adcs_runtime::scenario::TimelineEvent::Attitude { t_s, euler123_deg } = e {
+            last = Some((*t_s, target, *euler123_deg));
+            target = *euler123_deg;
+        }
+    }
+    last
+}
+
 #[cfg(test)]
 mod tests {
     use super::{ProgressLine, clock};
@@ -1343,4 +1371,3 @@ mod tests {
         assert_eq!(clock(3_661.4), "1:01:01");
     }
 }
-

@@ -233,6 +233,10 @@ pub struct WheelDriverState {
     pub last_error_nm: f64,
 }
 
+/// Relative torque error below which the driver's loop counts as settled for the rest of a call
+/// (far below any physical effect: 1e-14 of 1 mN m is 1e-17 N m).
+const SETTLED_REL: f64 = 1e-14;
+
 const ZERO_STATE: WheelDriverState = WheelDriverState {
     integrator_v: 0.0,
     measured_torque_nm: 0.0,
@@ -364,7 +368,7 @@ impl WheelDriver {
         };
         let (mut sum_t, mut sum_i, mut sum_u, mut sum_p) = (0.0, 0.0, 0.0, 0.0);
         let mut s = self.state;
-        for _ in 0..n {
+        for tick in 0..n {
             let e = cmd - s.measured_torque_nm;
             let u_raw = u_ff
                 + g.kp_v_per_nm * e
@@ -386,6 +390,24 @@ impl WheelDriver {
             sum_i += i;
             sum_u += u;
             sum_p += u * i;
+            // Settled loop: once the error this tick saw and the error the next tick will see
+            // (after this tick's torque, which already reflects this call's speed and friction)
+            // are both below `SETTLED_REL` of the torques involved, both real modes (poles 0.72
+            // and 0.28 per tick) have decayed: two consecutive zeros of a·0.72^k + b·0.28^k need
+            // a = b = 0. Every remaining tick
+            // repeats this one to within that error, so the rest of the call is added at once.
+            // The loop settles in ≈ 100 of the 1000 ticks of a 1 s call; the mean torque moves
+            // by at most ≈ 2·SETTLED_REL·scale (test
+            // `the_settled_loop_shortcut_matches_the_tick_by_tick_loop`).
+            let scale = cmd.abs() + friction.abs();
+            if e.abs() <= SETTLED_REL * scale && (cmd - torque).abs() <= SETTLED_REL * scale {
+                let rest = (n - tick - 1) as f64;
+                sum_t += torque * rest;
+                sum_i += i * rest;
+                sum_u += u * rest;
+                sum_p += u * i * rest;
+                break;
+            }
         }
         self.state = s;
         let nf = n as f64;
@@ -403,6 +425,108 @@ impl WheelDriver {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The torque loop of the module header, one tick after another with no shortcut, written
+    /// out again from the equations: (mean torque, mean current, mean voltage, mean power).
+    fn reference_call(
+        p: &WheelParams,
+        g: &TorqueLoopParams,
+        s: &mut WheelDriverState,
+        dt_s: f64,
+        cmd_nm: f64,
+        omega: f64,
+    ) -> [f64; 4] {
+        let j_dt = p.rotor_inertia_kg_m2 / dt_s;
+        let (lo, hi) = (
+            j_dt * (-p.max_speed_rad_s - omega),
+            j_dt * (p.max_speed_rad_s - omega),
+        );
+        let cmd = cmd_nm.clamp(lo.min(hi), hi.max(lo));
+        let n = (dt_s / g.pid_period_s - 1e-9).ceil().max(1.0) as usize;
+        let h = dt_s / n as f64;
+        let emf = p.back_emf_v_s_per_rad * omega;
+        let (u_lo, u_hi) = p.voltage_window_v(omega);
+        let u_ff = p.resistance_ohm * cmd / p.torque_constant_nm_per_a + emf;
+        let mut acc = [0.0; 4];
+        for _ in 0..n {
+            let e = cmd - s.measured_torque_nm;
+            let u_raw = u_ff
+                + g.kp_v_per_nm * e
+                + s.integrator_v
+                + g.kd_v_s_per_nm * (e - s.last_error_nm) / h;
+            let u = u_raw.clamp(u_lo, u_hi);
+            if !((u_raw > u_hi && e > 0.0) || (u_raw < u_lo && e < 0.0)) {
+                s.integrator_v += g.ki_v_per_nm_s * e * h;
+            }
+            let i = (u - emf) / p.resistance_ohm;
+            let torque = p.torque_constant_nm_per_a * i - p.friction_torque_nm(omega);
+            s.measured_torque_nm = torque;
+            s.last_error_nm = e;
+            acc[0] += torque;
+            acc[1] += i;
+            acc[2] += u;
+            acc[3] += u * i;
+        }
+        acc.map(|a| a / n as f64)
+    }
+
+    /// Relative agreement of the settled-loop shortcut with tick-by-tick addition: the settled
+    /// ticks are taken equal to within `SETTLED_REL` (1e-14) and their sum is one multiplication
+    /// instead of up to 1000 additions (rounding ≈ n·ε ≈ 2e-13 at worst).
+    const SHORTCUT_REL_TOL: f64 = 1e-12;
+    /// Loop state at the end of a call: within a few `SETTLED_REL` of the command.
+    const STATE_TOL_REL: f64 = 1e-13;
+
+    #[test]
+    fn the_settled_loop_shortcut_matches_the_tick_by_tick_loop() {
+        let p = WheelParams::tekever_ec20();
+        let g = TorqueLoopParams::default_for(&p);
+        let mut d = WheelDriver::new(p.clone(), g.clone()).unwrap();
+        let mut s = ZERO_STATE;
+        let mut omega = 50.0;
+        // 1 s calls (1000 ticks) with commands that change sign, saturate the current and the
+        // speed governor, and settle: every branch of the loop.
+        let cmds = [2e-3, 2e-3, -1e-3, 5e-2, -5e-2, 1e-5, 0.0, 7e-3, -7e-3, 3e-4];
+        for (k, &cmd) in cmds.iter().cycle().take(60).enumerate() {
+            let want = reference_call(&p, &g, &mut s, 1.0, cmd, omega);
+            let got = d.step(1.0, cmd, omega).unwrap();
+            let got = [
+                got.motor_torque_nm,
+                got.current_a,
+                got.voltage_v,
+                got.power_w,
+            ];
+            // Scales of torque, current, voltage and power set by the torques involved.
+            let tau = cmd.abs() + p.coulomb_friction_nm;
+            let amp = tau / p.torque_constant_nm_per_a;
+            let floor = [
+                tau,
+                amp,
+                p.resistance_ohm * amp,
+                p.resistance_ohm * amp * amp,
+            ];
+            for ((a, b), f) in got.iter().zip(want).zip(floor) {
+                let scale = b.abs() + f;
+                assert!(
+                    (a - b).abs() <= SHORTCUT_REL_TOL * scale,
+                    "call {k}: {got:?} vs {want:?}"
+                );
+            }
+            // The state carried to the next call agrees to the same order (the loop keeps
+            // shrinking an already negligible error in the reference): compared as torque.
+            let g_v = p.torque_constant_nm_per_a / p.resistance_ohm;
+            let scale = tau;
+            let dt = (d.state().measured_torque_nm - s.measured_torque_nm).abs();
+            let di = g_v * (d.state().integrator_v - s.integrator_v).abs();
+            assert!(
+                dt <= STATE_TOL_REL * scale && di <= STATE_TOL_REL * scale,
+                "call {k}"
+            );
+            // Keep the two in step so that each call is compared from the same state.
+            s = d.state();
+            omega = (omega + want[0] / p.rotor_inertia_kg_m2).clamp(-900.0, 900.0);
+        }
+    }
 
     fn driver() -> WheelDriver {
         let p = WheelParams::tekever_ec20();

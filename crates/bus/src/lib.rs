@@ -101,6 +101,8 @@ use iceoryx2::service::Service as IoxService;
 use iceoryx2::service::attribute::{AttributeKey, AttributeValue};
 use thiserror::Error;
 
+pub mod chain;
+
 pub use adcs_messages;
 pub use iceoryx2::prelude::ZeroCopySend;
 

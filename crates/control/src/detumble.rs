@@ -23,7 +23,10 @@
 //! Dipole saturation (Infante: 0.52, 0.52, 1.0 A m² per axis) is **direction-preserving**: if
 //! any component exceeds its limit the whole vector is scaled by the largest ratio, so the
 //! torque `m × B` keeps its direction (and stays dissipative) and only its size shrinks.
-//! Clipping each axis separately would rotate the torque and can break `ω · L ≤ 0`.
+//! Clipping each axis separately rotates the torque but keeps it dissipative for the gyro law
+//! (`ω·L = −m·(ω×B)` and every clipped `mᵢ` keeps the sign of `(ω×B)ᵢ`), and it gives more
+//! torque while saturated: table 8's ranking needs it (`adcs study detumble --saturation`,
+//! docs/DIFFERENCES.md). Callers that want it pass limits no command reaches and clamp per axis.
 //!
 //! The magnetometer / torquer / dither cycle (2 s / 2 s / 1 s, §10.3) is applied by the caller;
 //! [`DutyCycle`] (re-exported from `adcs_actuators::magnetorquer`) says which phase a time is in.

@@ -1047,3 +1047,24 @@ fn momentum_management_converges_in_null_space() {
     assert!((&h - want).norm() < 1e-12, "{h}");
     assert!((&d * &h).norm() < 1e-15, "stays in the null space");
 }
+
+/// §10.5: "the maximum management torque produced by this algorithm in a worst case scenario is
+/// 1e-7 N m". Eq. 179 gives `|L| = k |sign(H) H_des − H|`; over every momentum the wheel can hold
+/// (a failed neighbour can leave this wheel anywhere in ±H_max) the largest value is
+/// `k max(H_des, H_max − H_des)`, reached at `|H| = H_max`: with the thesis' k = 1e-6 1/s,
+/// H_des = 0.01 N m s and table 7's H_max = 83.9 mN m s that is 7.39e-8 N m ≤ 1e-7 N m.
+/// The same gain makes the null-space convergence time constant 1/k = 1e6 s (11.6 days), not
+/// the "few hours" of figs 67–68 (docs/DIFFERENCES.md).
+#[test]
+fn momentum_management_torque_never_exceeds_1e_7() {
+    const H_MAX_NMS: f64 = 83.9e-3;
+    let mm = MomentumManagement::default();
+    let bound = mm.gain_per_s * (H_MAX_NMS - mm.desired_nms).max(mm.desired_nms);
+    assert!((bound - 7.39e-8).abs() < 1e-15);
+    let worst = (0..=20_000)
+        .map(|i| -H_MAX_NMS + 2.0 * H_MAX_NMS * f64::from(i) / 20_000.0)
+        .map(|h| mm.torque_nm(h).abs())
+        .fold(0.0, f64::max);
+    assert!((worst - bound).abs() < 1e-18, "{worst} vs {bound}");
+    assert!(worst <= 1e-7);
+}

@@ -13,7 +13,7 @@
 //! | [`WheelNode`] (one per wheel) | PD law, own share (dot or registry row), blind momentum management, limits | eq. 132, 146–154, 178–179 | [`AttitudeBus`], own [`WheelTelemetry`], optional [`ModeState`], optional registry | [`WheelCommand`], [`WheelStatus`] |
 //! | [`AdsNode`] | MEKF with gyro switching, TRIAD / star-tracker initialisation, LVLH or inertial target, gains, regulation flag | §8, eq. 141–145, 180 | [`SensorFrame`], optional [`ModeState`], optional [`DipoleCommand`], [`Truth`] in perfect navigation | [`AttitudeBus`] |
 //! | [`MtqNode`] | detumbling (B-dot, gyro, bang-bang), magnetic desaturation, 2 s / 2 s / 1 s duty cycle | eq. 163–174 | [`SensorFrame`], [`AttitudeBus`], [`WheelStatus`] slice, [`ModeState`] | [`DipoleCommand`] |
-//! | [`ModesNode`] | DETUMBLE ⇄ POINTING on the rate norm with dwell, as a transition table | §10.3, §11 | [`AttitudeBus`], [`SensorFrame`] | [`ModeState`] |
+//! | [`ModesNode`] | the eight parallel state machines of ch. 11 as data tables (or the minimal DETUMBLE ⇄ POINTING table) | §11, figs 69–79, tables 9–11, eq. 180–181 | [`AttitudeBus`], [`SensorFrame`] (battery, device status) | [`ModeState`] (table 9 flags, attitude command) |
 //!
 //! # Conventions
 //! - SI units inside and in every configuration field name (`max_torque_nm`, `dwell_s`).

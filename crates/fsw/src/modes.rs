@@ -1,5 +1,14 @@
-//! A minimal mode manager: DETUMBLE ⇄ POINTING on the body-rate norm, written as a transition
-//! table (data) so the eight parallel machines of thesis chapter 11 can extend it.
+//! The mode manager: either the eight parallel state machines of thesis chapter 11
+//! ([`machines`], figs 69–79, built with [`ModesNode::with_machines`]), or the minimal
+//! DETUMBLE ⇄ POINTING machine below ([`ModesNode::new`]), kept for scenarios without a
+//! `[modes]` section.
+//!
+//! # Flags
+//! [`ModeState::flags`] carries the boolean outputs of thesis table 9 (`FLAG_*`). The full
+//! manager also sets [`ModeState::VALID_COMMANDS`]: then the device flags are power requests the
+//! plant honours, and `attitude_command_rad` the target the ADS flies.
+//!
+//! # The minimal machine
 //!
 //! # What is modelled
 //! The main machine "a" of thesis §11 (figs 69–70) reduced to its first two effective states:
@@ -40,6 +49,42 @@ pub const FLAG_DETUMBLING: u32 = 1 << 0;
 pub const FLAG_REGULATION: u32 = 1 << 1;
 /// [`ModeState::flags`]: the magnetorquers may desaturate the wheels.
 pub const FLAG_DESATURATION: u32 = 1 << 2;
+/// `solar_panels_flag`: deploy the solar panels.
+pub const FLAG_SOLAR_PANELS: u32 = 1 << 3;
+/// `outer_mag_deploy_flag`: deploy the outer magnetometer.
+pub const FLAG_OUTER_MAG_DEPLOY: u32 = 1 << 4;
+/// `dynamic_control_flag`: dynamic gains (ωn 0.1 rad/s, ζ 1.5) instead of cruise (0.01, 3).
+pub const FLAG_DYNAMIC_CONTROL: u32 = 1 << 5;
+/// `sun_sensor_flag`.
+pub const FLAG_SUN_SENSOR: u32 = 1 << 6;
+/// `star_tracker_flag`.
+pub const FLAG_STAR_TRACKER: u32 = 1 << 7;
+/// `coarse_gyro_flag`.
+pub const FLAG_COARSE_GYRO: u32 = 1 << 8;
+/// `precise_gyro_flag`.
+pub const FLAG_PRECISE_GYRO: u32 = 1 << 9;
+/// `inner_magnetometer_flag` (table 9 prints `inner_magnetorquer_flag`).
+pub const FLAG_INNER_MAG: u32 = 1 << 10;
+/// `outer_magnetometer_flag`.
+pub const FLAG_OUTER_MAG: u32 = 1 << 11;
+/// The magnetorquers are powered (machine f in its loop state).
+pub const FLAG_MAGNETORQUERS: u32 = 1 << 12;
+/// The reaction wheels are powered (cleared in low power).
+pub const FLAG_WHEELS: u32 = 1 << 13;
+/// `sar_ready_flag`.
+pub const FLAG_SAR_READY: u32 = 1 << 14;
+/// `ready_flag`.
+pub const FLAG_READY: u32 = 1 << 15;
+/// `mission_mode`.
+pub const FLAG_MISSION_MODE: u32 = 1 << 16;
+/// `sar_status` (the OBC's input, echoed for the record).
+pub const FLAG_SAR_STATUS: u32 = 1 << 17;
+/// `eclipse_status` (on-board, echoed for the record).
+pub const FLAG_ECLIPSE: u32 = 1 << 18;
+/// `pre_eclipse_status` (on-board, echoed for the record).
+pub const FLAG_PRE_ECLIPSE: u32 = 1 << 19;
+
+pub mod machines;
 
 /// The main mode, carried as `u32` in [`ModeState::main_mode`]; the values follow the thesis'
 /// state labels (a10, a20).
@@ -205,9 +250,89 @@ pub struct ModesOutputs {
     pub transition: Option<Transition>,
 }
 
-/// The mode manager.
+/// The mode manager: the eight machines or the minimal one.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModesNode {
+    kind: Kind,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Kind {
+    Minimal(MinimalNode),
+    Machines(Box<machines::Machines>),
+}
+
+impl ModesNode {
+    /// The minimal manager with the default table.
+    ///
+    /// # Errors
+    /// As [`ModesNode::with_table`].
+    pub fn new(config: &ModesConfig) -> Result<Self, FswError> {
+        Self::with_table(config, DEFAULT_TRANSITIONS)
+    }
+
+    /// The minimal manager with a custom transition table.
+    ///
+    /// # Errors
+    /// A non-positive threshold, `detumble_above_rad_s <= pointing_below_rad_s` (no
+    /// hysteresis), a negative or non-finite dwell, or a table row whose mode has no entry in
+    /// [`MODE_FLAGS`].
+    pub fn with_table(config: &ModesConfig, table: &[Transition]) -> Result<Self, FswError> {
+        Ok(Self {
+            kind: Kind::Minimal(MinimalNode::with_table(config, table)?),
+        })
+    }
+
+    /// The eight machines of chapter 11 ([`machines`]).
+    ///
+    /// # Errors
+    /// As [`machines::Machines::new`].
+    pub fn with_machines(
+        config: &machines::MachinesConfig,
+        start_epoch_utc: &str,
+    ) -> Result<Self, FswError> {
+        Ok(Self {
+            kind: Kind::Machines(Box::new(machines::Machines::new(config, start_epoch_utc)?)),
+        })
+    }
+
+    /// The eight machines, if this is the full manager.
+    pub fn machines(&self) -> Option<&machines::Machines> {
+        match &self.kind {
+            Kind::Machines(m) => Some(m),
+            Kind::Minimal(_) => None,
+        }
+    }
+
+    /// The main mode code (`ModeState::main_mode`).
+    pub fn main_mode(&self) -> u32 {
+        match &self.kind {
+            Kind::Minimal(m) => u32::from(m.mode),
+            Kind::Machines(m) => m.states()[machines::idx::MAIN],
+        }
+    }
+
+    /// The minimal machine's mode (`Standby` for the full manager before it starts).
+    pub fn mode(&self) -> MainMode {
+        MainMode::try_from(self.main_mode()).unwrap_or(MainMode::Standby)
+    }
+
+    /// One step at simulated time `t_ns` (since the scenario start).
+    pub fn step(&mut self, step: u64, t_ns: i64, inputs: &ModesInputs<'_>) -> ModesOutputs {
+        match &mut self.kind {
+            Kind::Minimal(m) => m.step(step, t_ns, inputs),
+            Kind::Machines(m) => ModesOutputs {
+                state: m.step(step, t_ns, inputs),
+                rate: rate_norm(inputs),
+                transition: None,
+            },
+        }
+    }
+}
+
+/// The minimal manager.
+#[derive(Debug, Clone, PartialEq)]
+struct MinimalNode {
     table: Vec<Transition>,
     mode: MainMode,
     pointing_below_rad_s: f64,
@@ -217,22 +342,8 @@ pub struct ModesNode {
     below_since_ns: Option<i64>,
 }
 
-impl ModesNode {
-    /// The mode manager with the default table.
-    ///
-    /// # Errors
-    /// As [`ModesNode::with_table`].
-    pub fn new(config: &ModesConfig) -> Result<Self, FswError> {
-        Self::with_table(config, DEFAULT_TRANSITIONS)
-    }
-
-    /// The mode manager with a custom transition table.
-    ///
-    /// # Errors
-    /// A non-positive threshold, `detumble_above_rad_s <= pointing_below_rad_s` (no
-    /// hysteresis), a negative or non-finite dwell, or a table row whose mode has no entry in
-    /// [`MODE_FLAGS`].
-    pub fn with_table(config: &ModesConfig, table: &[Transition]) -> Result<Self, FswError> {
+impl MinimalNode {
+    fn with_table(config: &ModesConfig, table: &[Transition]) -> Result<Self, FswError> {
         check_positive("modes.pointing_below_rad_s", config.pointing_below_rad_s)?;
         check_positive("modes.detumble_above_rad_s", config.detumble_above_rad_s)?;
         if config.detumble_above_rad_s <= config.pointing_below_rad_s {
@@ -271,13 +382,7 @@ impl ModesNode {
         })
     }
 
-    /// The current mode.
-    pub fn mode(&self) -> MainMode {
-        self.mode
-    }
-
-    /// One step at simulated time `t_ns` (since the scenario start).
-    pub fn step(&mut self, step: u64, t_ns: i64, inputs: &ModesInputs<'_>) -> ModesOutputs {
+    fn step(&mut self, step: u64, t_ns: i64, inputs: &ModesInputs<'_>) -> ModesOutputs {
         let rate = rate_norm(inputs);
         match rate {
             Some((r, _)) if r < self.pointing_below_rad_s => {
@@ -314,8 +419,11 @@ impl ModesNode {
                 main_mode: u32::from(self.mode),
                 flags: flags_of(self.mode),
                 sub_states,
+                transitions: 0,
+                fired: u32::from(fired.is_some()),
                 valid: ModeState::VALID_MODES,
                 _pad: 0,
+                attitude_command_rad: [0.0; 3],
             },
             rate,
             transition: fired,

@@ -13,10 +13,18 @@
 //!    [`adcs_control::pd::pd_control`] evaluated by the ADS;
 //! 4. `L = K_p sign(δq̄₄) δq̄₁:₃ + K_d (1 + δq̄₁:₃ᵀδq̄₁:₃) ω_local` ([`pd_torque`], eq. 146): the
 //!    motor-on-wheel torque vector, no minus sign (NOTES §2);
-//! 5. the own share: `u = w · L` (dot law, eq. 132), or the own row of the minimum-norm
-//!    pseudo-inverse `u = ((DDᵀ)⁺ w) · L` when [`DistributionLaw::Registry`] is configured and the
-//!    engine passes the registry of present wheels (sorted `(id, axis)` list; bus data, not
-//!    another wheel's state);
+//! 5. the own share with the configured [`DistributionLaw`]:
+//!    - `dot`: `u = w · L` (eq. 132, the thesis);
+//!    - `pseudo_inverse`: the own row of the central pseudo-inverse `Dᵀ(DDᵀ)⁻¹` (eq. 101–102) of
+//!      the assembly the allocator was *designed* for ([`WheelConfig::design_assembly`], fixed at
+//!      configuration: what a central allocator knows; it does not follow membership changes);
+//!    - `registry`: the own row `((DDᵀ)⁺ w) · L` of the minimum-norm pseudo-inverse of the wheels
+//!      *present*, when the engine passes the registry (sorted `(id, axis)` list built from the
+//!      previous step's [`WheelStatus`] messages: bus data, not another wheel's state);
+//!    - `blind`: the own adaptive row of [`BlindAllocator`], started at `w` and adapted from the
+//!      body response (the bus' estimated rate and inertia), frozen while this wheel saturated
+//!      and while the body turns faster than [`WheelConfig::blind_max_rate_rad_s`] or the
+//!      estimator is not converged (ε above [`BLIND_MAX_EPSILON`]);
 //! 6. plus the blind momentum management `k [sign(H) H_des − H]` (eq. 179) from the own
 //!    telemetry, when enabled;
 //! 7. limits: the sum is clamped to `±max_torque_nm`; when the measured rotor momentum is at or
@@ -43,7 +51,9 @@
 use adcs_attitude::from_thesis;
 use adcs_control::ControlError;
 use adcs_control::assembly::WheelId;
-use adcs_control::distribution::{RegistryAllocator, dot_share};
+use adcs_control::distribution::{
+    BlindAllocator, BlindConfig, RegistryAllocator, achieved_torque_from_rates, dot_share,
+};
 use adcs_control::momentum::{MANAGEMENT_DESIRED_NMS, MANAGEMENT_GAIN_PER_S, MomentumManagement};
 use adcs_control::pd::{PdGains, pd_torque};
 use adcs_control::target::attitude_error;
@@ -64,10 +74,16 @@ pub enum DistributionLaw {
     /// Eq. 132, `u = w · L`: needs nothing but the own axis (the thesis' law).
     #[default]
     Dot,
+    /// Own row of the central pseudo-inverse of eq. 101–102 for the assembly listed in
+    /// [`WheelConfig::design_assembly`] (computed once; the comparison case of fig. 62).
+    PseudoInverse,
     /// Own row of the minimum-norm pseudo-inverse from the registry of present axes
     /// ([`RegistryAllocator`]); falls back to [`DistributionLaw::Dot`] while no usable registry
     /// is passed.
     Registry,
+    /// The blind adaptive row of [`BlindAllocator`]: knows only its own axis and the body
+    /// response.
+    Blind,
 }
 
 /// Blind momentum management of eq. 179.
@@ -123,9 +139,40 @@ pub struct WheelConfig {
     /// Distribution law.
     #[serde(default)]
     pub distribution: DistributionLaw,
+    /// The assembly a central allocator was designed for, sorted by id, this wheel included
+    /// (used by [`DistributionLaw::PseudoInverse`] only; empty otherwise).
+    #[serde(default)]
+    pub design_assembly: Vec<RegistryEntry>,
     /// Blind momentum management.
     #[serde(default)]
     pub momentum_management: MomentumManagementConfig,
+    /// [`DistributionLaw::Blind`] adapts only while the estimated body rate is below this
+    /// \[rad/s\]: its torque estimate leaves out the gyroscopic torque `ω × H_w` of the wheel
+    /// momentum it cannot know, which reaches 40 % of the command in a fast slew (0.03 rad/s ×
+    /// 0.145 N m s). Default [`BLIND_MAX_RATE_RAD_S`].
+    #[serde(default = "default_blind_max_rate")]
+    pub blind_max_rate_rad_s: f64,
+}
+
+/// Default rate gate of the blind law \[rad/s\]: at 2e-3 rad/s the neglected `ω × H_w` is at
+/// most 2e-3 × 0.17 N m s ≈ 3e-4 N m for a full four-wheel pyramid, a few per cent of a command
+/// that passes the 1e-4 N m dead zone by a factor 10 or more.
+pub const BLIND_MAX_RATE_RAD_S: f64 = 2e-3;
+
+/// The blind law adapts only while the estimator's `ε = 1000·trace(P)` is at or below this: a
+/// filter still converging (ε ≈ 0.1 on the sun sensor and magnetometers, 3e-5 once the star
+/// tracker is in, measured on fig62_pyramid4_blind.toml) corrects its rate estimate in jumps
+/// that the torque estimate `J Δω̂/Δt` would take for wheel torque.
+pub const BLIND_MAX_EPSILON: f64 = 1e-3;
+
+/// Dead zone of the blind law in the node \[N m\]: the MEKF rate estimate on the STIM210 has
+/// ~4e-5 rad/s of noise per 1 s sample, so `J Δω̂/Δt` carries ~3e-4 N m of noise on Infante;
+/// adapting only on commands ≥ 1e-3 N m keeps that below a third of the signal (the library's
+/// default 1e-4 N m assumes a clean rate).
+pub const BLIND_MIN_COMMAND_NM: f64 = 1e-3;
+
+fn default_blind_max_rate() -> f64 {
+    BLIND_MAX_RATE_RAD_S
 }
 
 /// One registry entry: a present wheel's id and spin axis in body axes.
@@ -215,6 +262,24 @@ pub struct WheelNode {
     management: Option<MomentumManagement>,
     /// The registry row, cached; rebuilt only when the registry changes.
     registry: Option<RegistryAllocator>,
+    /// The central pseudo-inverse row of the design assembly.
+    design: Option<RegistryAllocator>,
+    /// The blind adaptive row.
+    blind: Option<BlindAllocator>,
+    /// What the blind law needs from the previous step: the estimated rate, the command `L`
+    /// then held and whether this wheel was limited (no adaptation across a limited step).
+    blind_last: Option<BlindMemory>,
+    blind_max_rate_rad_s: f64,
+}
+
+/// The previous step as the blind law remembers it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct BlindMemory {
+    step: u64,
+    t_ns: i64,
+    omega_b_rad_s: Vector3<f64>,
+    l_nm: Vector3<f64>,
+    limited: bool,
 }
 
 impl WheelNode {
@@ -242,6 +307,39 @@ impl WheelNode {
         let mm = &config.momentum_management;
         check_non_negative("wheel.momentum_management.gain_per_s", mm.gain_per_s)?;
         check_non_negative("wheel.momentum_management.desired_nms", mm.desired_nms)?;
+        let design = if config.distribution == DistributionLaw::PseudoInverse {
+            let mut list = Vec::with_capacity(config.design_assembly.len());
+            for (id, axis) in &config.design_assembly {
+                list.push((WheelId(*id), unit_axis("wheel.design_assembly axis", axis)?));
+            }
+            Some(
+                RegistryAllocator::new(WheelId(config.id), &list).map_err(|source| {
+                    FswError::Control {
+                        field: "wheel.design_assembly",
+                        source,
+                    }
+                })?,
+            )
+        } else {
+            None
+        };
+        let blind = if config.distribution == DistributionLaw::Blind {
+            Some(
+                BlindAllocator::new(
+                    axis_b,
+                    BlindConfig {
+                        min_command_nm: BLIND_MIN_COMMAND_NM,
+                        ..BlindConfig::default()
+                    },
+                )
+                .map_err(|source| FswError::Control {
+                    field: "wheel.blind",
+                    source,
+                })?,
+            )
+        } else {
+            None
+        };
         Ok(Self {
             id: config.id,
             name,
@@ -255,7 +353,19 @@ impl WheelNode {
                 desired_nms: mm.desired_nms,
             }),
             registry: None,
+            design,
+            blind,
+            blind_last: None,
+            blind_max_rate_rad_s: check_positive(
+                "wheel.blind_max_rate_rad_s",
+                config.blind_max_rate_rad_s,
+            )?,
         })
+    }
+
+    /// The blind law's current row (`None` for the other laws).
+    pub fn blind_row(&self) -> Option<&Vector3<f64>> {
+        self.blind.as_ref().map(BlindAllocator::row)
     }
 
     /// The wheel id.
@@ -386,6 +496,7 @@ impl WheelNode {
 
         let l_nm = control_torque(bus).ok_or(HoldReason::BadAttitudeData)?;
         report.control_torque_nm = l_nm;
+        self.adapt_blind(bus);
         let share = self.share(&l_nm, inputs.registry, report);
         report.share_nm = share;
         let management = match (self.management, momentum_nms) {
@@ -404,7 +515,42 @@ impl WheelNode {
             u = 0.0;
             report.momentum_limited = true;
         }
+        if self.blind.is_some() {
+            self.blind_last = Some(BlindMemory {
+                step: bus.step,
+                t_ns: bus.t_ns,
+                omega_b_rad_s: vec3(&bus.omega_est_b_rad_s),
+                l_nm,
+                limited: report.torque_saturated || report.momentum_limited,
+            });
+        }
         Ok(u)
+    }
+
+    /// The blind law's update from the body response between the previous regulated step and
+    /// this one (only across exactly one bus step, and not when this wheel was limited then:
+    /// its own share was not what the row asked for).
+    fn adapt_blind(&mut self, bus: &AttitudeBus) {
+        let (Some(blind), Some(last)) = (self.blind.as_mut(), self.blind_last.take()) else {
+            return;
+        };
+        if last.limited || bus.step != last.step + 1 || bus.t_ns <= last.t_ns {
+            return;
+        }
+        let omega_now = vec3(&bus.omega_est_b_rad_s);
+        // A NaN ε (no covariance) counts as not converged.
+        let converged = bus.epsilon.is_finite() && bus.epsilon <= BLIND_MAX_EPSILON;
+        if !converged
+            || omega_now.norm() > self.blind_max_rate_rad_s
+            || last.omega_b_rad_s.norm() > self.blind_max_rate_rad_s
+        {
+            return;
+        }
+        let dt_s = (bus.t_ns - last.t_ns) as f64 * 1e-9;
+        let j = inertia_from_bus(&bus.inertia_est_kg_m2);
+        if let Ok(tau) = achieved_torque_from_rates(&j, &last.omega_b_rad_s, &omega_now, dt_s) {
+            blind.adapt(&last.l_nm, &tau);
+        }
     }
 
     /// The own share of `L` with the configured law (dot fallback when the registry is unusable).
@@ -414,6 +560,21 @@ impl WheelNode {
         registry: Option<&[RegistryEntry]>,
         report: &mut WheelReport,
     ) -> f64 {
+        match self.distribution {
+            DistributionLaw::PseudoInverse => {
+                if let Some(design) = &self.design {
+                    report.distribution_used = DistributionLaw::PseudoInverse;
+                    return design.share(l_nm);
+                }
+            }
+            DistributionLaw::Blind => {
+                if let Some(blind) = &self.blind {
+                    report.distribution_used = DistributionLaw::Blind;
+                    return blind.share(l_nm);
+                }
+            }
+            DistributionLaw::Dot | DistributionLaw::Registry => {}
+        }
         if self.distribution == DistributionLaw::Registry
             && let Some(entries) = registry
         {

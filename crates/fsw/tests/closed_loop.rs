@@ -100,7 +100,9 @@ fn run(law: DistributionLaw) -> Run {
                 max_torque_nm: 7.59e-3,
                 max_momentum_nms: 83.9e-3,
                 distribution: law,
+                design_assembly: registry.clone(),
                 momentum_management: MomentumManagementConfig::default(),
+                blind_max_rate_rad_s: adcs_fsw::wheel::BLIND_MAX_RATE_RAD_S,
             })
             .unwrap(),
         );
@@ -211,7 +213,12 @@ fn run(law: DistributionLaw) -> Run {
 
 #[test]
 fn four_independent_wheel_nodes_close_the_loop_on_a_30_deg_roll() {
-    for law in [DistributionLaw::Dot, DistributionLaw::Registry] {
+    for law in [
+        DistributionLaw::Dot,
+        DistributionLaw::Registry,
+        DistributionLaw::PseudoInverse,
+        DistributionLaw::Blind,
+    ] {
         let r = run(law);
         let start = r.errors_rad[0];
         let end = *r.errors_rad.last().unwrap();

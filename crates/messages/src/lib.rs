@@ -49,7 +49,7 @@
 
 use core::fmt;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 #[cfg(feature = "ipc")]
@@ -102,7 +102,8 @@ macro_rules! bus_message {
     ) => {
         $(#[$meta])*
         #[repr(C)]
-        #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+        // `Deserialize`: recordings are read back for replay (`adcs replay`).
+        #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
         #[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name($type_name))]
         pub struct $name {
             $( $(#[$fmeta])* pub $field: $ty ),*
@@ -129,7 +130,7 @@ macro_rules! bus_message {
 
 bus_message! {
     /// Sensor readings of one step (plant → ads, mtq, modes). Thesis chapter 7 sensors.
-    pub struct SensorFrame = "adcs::SensorFrame::v1" {
+    pub struct SensorFrame = "adcs::SensorFrame::v2" {
         /// Lockstep step.
         pub step: u64,
         /// Simulated time since the scenario start \[ns\].
@@ -154,6 +155,14 @@ bus_message! {
         pub valid: u32,
         /// Zeroed padding.
         pub _pad: u32,
+        /// Battery state of charge, 0…1 (the power system's telemetry, thesis table 11
+        /// `battery_level`) \[-\].
+        pub battery_level: f64,
+        /// Device availability, bit set of the `STATUS_*` constants (thesis table 11 `*_status`:
+        /// the device has not failed and, for a deployable, has deployed).
+        pub status: u32,
+        /// Zeroed padding.
+        pub _pad2: u32,
     }
 }
 
@@ -172,6 +181,29 @@ impl SensorFrame {
     pub const VALID_MAG_OUTER: u32 = 1 << 5;
     /// `star_tracker_q` carries a measurement.
     pub const VALID_STAR_TRACKER: u32 = 1 << 6;
+    /// `battery_level` carries the power system's telemetry.
+    pub const VALID_POWER: u32 = 1 << 7;
+    /// `status` carries the device availability bits.
+    pub const VALID_STATUS: u32 = 1 << 8;
+
+    /// `status`: the coarse gyro is available (fitted, not failed).
+    pub const STATUS_GYRO_COARSE: u32 = 1 << 0;
+    /// `status`: the precise gyro is available.
+    pub const STATUS_GYRO_PRECISE: u32 = 1 << 1;
+    /// `status`: the sun sensor is available.
+    pub const STATUS_SUN_SENSOR: u32 = 1 << 2;
+    /// `status`: the inner magnetometer is available.
+    pub const STATUS_MAG_INNER: u32 = 1 << 3;
+    /// `status`: the outer magnetometer is available (fitted, not failed, deployed).
+    pub const STATUS_MAG_OUTER: u32 = 1 << 4;
+    /// `status`: the star tracker is available.
+    pub const STATUS_STAR_TRACKER: u32 = 1 << 5;
+    /// `status`: the magnetorquers are available.
+    pub const STATUS_MAGNETORQUERS: u32 = 1 << 6;
+    /// `status`: the outer magnetometer's boom is deployed (`outer_mag_deploy_status`).
+    pub const STATUS_OUTER_MAG_DEPLOYED: u32 = 1 << 7;
+    /// `status`: the solar panels are deployed (`solar_panels_status`).
+    pub const STATUS_SOLAR_PANELS_DEPLOYED: u32 = 1 << 8;
 }
 
 bus_message! {
@@ -343,7 +375,7 @@ impl DipoleCommand {
 bus_message! {
     /// State of the mode manager (modes → ads, mtq, wheels, recorder). Thesis chapter 11: a main
     /// mode and the states of the parallel sub-machines.
-    pub struct ModeState = "adcs::ModeState::v1" {
+    pub struct ModeState = "adcs::ModeState::v2" {
         /// Lockstep step.
         pub step: u64,
         /// Main mode (enumeration defined by the mode manager).
@@ -352,16 +384,27 @@ bus_message! {
         pub flags: u32,
         /// States of up to eight parallel sub-machines (thesis: eight).
         pub sub_states: [u32; 8],
+        /// Transitions fired since the start, all machines (a recorder sees every one: the
+        /// count steps by the number fired at this step).
+        pub transitions: u32,
+        /// Bit `i` set: sub-machine `i` took a transition at this step.
+        pub fired: u32,
         /// Bit set of the `VALID_*` constants.
         pub valid: u32,
         /// Zeroed padding.
         pub _pad: u32,
+        /// Commanded attitude in LVLH, 1-2-3 Euler angles (thesis table 9 `roll_command`,
+        /// `pitch_command`, `yaw_command`) \[rad\].
+        pub attitude_command_rad: [f64; 3],
     }
 }
 
 impl ModeState {
     /// `main_mode`, `flags` and `sub_states` are valid.
     pub const VALID_MODES: u32 = 1 << 0;
+    /// `attitude_command_rad` is a command and the flags carry device requests (the full mode
+    /// manager of thesis ch. 11; the minimal manager leaves it clear).
+    pub const VALID_COMMANDS: u32 = 1 << 1;
 }
 
 bus_message! {
@@ -946,7 +989,9 @@ mod tests {
                 assert_ne!(a.layout_hash, b.layout_hash);
                 assert_ne!(a.name_pattern, b.name_pattern);
             }
-            assert!(a.type_name.starts_with("adcs::") && a.type_name.ends_with("::v1"));
+            assert!(a.type_name.starts_with("adcs::"));
+            let version = a.type_name.rsplit("::v").next().unwrap_or("");
+            assert!(version.parse::<u32>().is_ok(), "{}", a.type_name);
         }
     }
 

@@ -21,6 +21,18 @@
 //! - Orbit knowledge is perfect (the sensor frame's position is the truth: a GPS stand-in).
 //! - The environment is evaluated at the bus rate; sub-steps see it held.
 //! - Magnetometers see the magnetorquers' field only as "unusable while active" (thesis §3).
+//!
+//! # Power, faults and deployment (thesis ch. 11–12)
+//! - With a `[power]` set-up the plant steps an `adcs-power` battery each step: solar generation
+//!   by the cosine law on the stowed or deployed panel set (zero in eclipse, irradiance scaled by
+//!   the Sun distance) minus the loads of what is powered (fixed order: base, gyros, sun sensor,
+//!   magnetometers, star tracker, magnetorquers while driven, each powered healthy wheel). The
+//!   state of charge travels in [`SensorFrame::battery_level`].
+//! - A failed device ([`Plant::fail_device`]) gives no measurement (magnetorquers: no torque)
+//!   and its availability bit in [`SensorFrame::status`] is cleared until it recovers.
+//! - The solar panels and the outer magnetometer's boom deploy separately, on request
+//!   ([`DeviceRequests`] from the mode manager) or by the timeline; a scripted deployment fault
+//!   makes the request do nothing. The outer magnetometer measures only once its boom is out.
 
 use adcs_actuators::magnetorquer::{MagnetorquerParams, magnetic_torque};
 use adcs_actuators::wheel::{TorqueLoopParams, WheelDriver, WheelHealth, WheelParams};
@@ -37,6 +49,7 @@ use adcs_environment::{
 use adcs_geomag::{Model, ModelKind};
 use adcs_messages::{MAX_WHEELS, SensorFrame, Truth, WheelCommand, WheelTelemetry};
 use adcs_nrlmsise00::{Input, Switches, evaluate, local_solar_time_h};
+use adcs_power::{Battery, PowerParams, generation_w};
 use adcs_sensors::gyro::{Gyro, GyroParams};
 use adcs_sensors::magnetometer::{Magnetometer, MagnetometerConditions, MagnetometerParams};
 use adcs_sensors::star_tracker::{StarTracker, StarTrackerParams};
@@ -232,6 +245,54 @@ pub struct PlantSetup {
     pub albedo: AlbedoParams,
     /// Eclipse margins.
     pub eclipse: EclipseParams,
+    /// Battery, panels and loads (`None`: no power model, `battery_level` not published).
+    pub power: Option<PowerParams>,
+}
+
+/// What the flight software asks of the hardware at the end of a step (thesis table 9: sensor
+/// flags, magnetometer choice, deployment flags; actuators off in low power). Applied by
+/// [`Plant::apply_requests`] and taking effect from the next step on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct DeviceRequests {
+    /// Coarse gyro powered.
+    pub gyro_coarse: bool,
+    /// Precise gyro powered.
+    pub gyro_precise: bool,
+    /// Sun sensor powered.
+    pub sun_sensor: bool,
+    /// Inner magnetometer powered.
+    pub mag_inner: bool,
+    /// Outer magnetometer powered.
+    pub mag_outer: bool,
+    /// Star tracker powered.
+    pub star_tracker: bool,
+    /// Magnetorquers powered.
+    pub magnetorquers: bool,
+    /// Reaction wheels powered (cleared: every rotor unpowered, friction spin-down).
+    pub wheels: bool,
+    /// Deploy the solar panels (`solar_panels_flag`).
+    pub deploy_panels: bool,
+    /// Deploy the outer magnetometer (`outer_mag_deploy_flag`).
+    pub deploy_outer_mag: bool,
+}
+
+/// A deployable part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Deployable {
+    /// The two solar wings.
+    SolarPanels,
+    /// The outer magnetometer's boom.
+    OuterMagnetometer,
+}
+
+/// Power figures of the last step \[W\].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PowerSample {
+    /// Solar generation.
+    pub generation_w: f64,
+    /// Total load.
+    pub load_w: f64,
 }
 
 /// The environment at the spacecraft at one instant (all GCI unless named).
@@ -274,6 +335,14 @@ pub struct Plant {
     /// Torques of the last `advance`, for the truth record: gg, aero, srp, mtq.
     last_torques: [Vector3<f64>; 4],
     env: Option<(u64, EnvironmentSample)>,
+    battery: Option<Battery>,
+    /// Failed devices, sorted.
+    failed: Vec<Device>,
+    outer_mag_deployed: bool,
+    /// Deployables whose deployment is scripted to fail, sorted.
+    deploy_faults: Vec<Deployable>,
+    wheels_powered: bool,
+    last_power: PowerSample,
 }
 
 fn config(field: &str, message: impl std::fmt::Display) -> PlantError {
@@ -363,8 +432,21 @@ impl Plant {
             torquers_active: false,
             last_torques: [Vector3::zeros(); 4],
             env: None,
+            battery: None,
+            failed: Vec::new(),
+            outer_mag_deployed: deployed,
+            deploy_faults: Vec::new(),
+            wheels_powered: true,
+            last_power: PowerSample::default(),
             setup,
         };
+        if let Some(p) = &plant.setup.power {
+            p.validate().map_err(|e| config(&e.field, e.message))?;
+            plant.battery = Some(
+                Battery::new(p.capacity_wh, p.initial_level)
+                    .map_err(|e| config(&e.field, e.message))?,
+            );
+        }
         plant.rebuild_panels()?;
         for hw in plant.setup.wheels.clone() {
             plant.mount_wheel(hw)?;
@@ -501,15 +583,111 @@ impl Plant {
     }
 
     fn is_on(&self, device: Device) -> bool {
-        self.off.binary_search(&device).is_err()
+        self.off.binary_search(&device).is_err() && self.failed.binary_search(&device).is_err()
     }
 
-    /// Deploys the solar panels: inertia and geometry switch to the deployed values, the outer
-    /// magnetometer becomes usable. The body rate is set so that angular momentum is conserved.
+    /// A device fails (timeline fault): no measurement, no torque, availability bit cleared.
+    pub fn fail_device(&mut self, device: Device) {
+        if let Err(i) = self.failed.binary_search(&device) {
+            self.failed.insert(i, device);
+        }
+    }
+
+    /// A failed device works again.
+    pub fn recover_device(&mut self, device: Device) {
+        if let Ok(i) = self.failed.binary_search(&device) {
+            self.failed.remove(i);
+        }
+    }
+
+    /// Scripts the failure of a deployment: later requests to deploy `part` do nothing.
+    pub fn set_deploy_fault(&mut self, part: Deployable) {
+        if let Err(i) = self.deploy_faults.binary_search(&part) {
+            self.deploy_faults.insert(i, part);
+        }
+    }
+
+    /// Sets the battery's state of charge (scripted low-power event); no effect without a power
+    /// model.
+    pub fn set_battery_level(&mut self, level: f64) {
+        if let Some(b) = &mut self.battery {
+            b.set_level(level);
+        }
+    }
+
+    /// The battery's state of charge, if modelled.
+    pub fn battery_level(&self) -> Option<f64> {
+        self.battery.as_ref().map(Battery::level)
+    }
+
+    /// Generation and load of the last step.
+    pub fn last_power(&self) -> PowerSample {
+        self.last_power
+    }
+
+    /// Whether the outer magnetometer's boom is deployed.
+    pub fn outer_mag_deployed(&self) -> bool {
+        self.outer_mag_deployed
+    }
+
+    /// Applies the flight software's device requests (powers, deployments) at the end of a step.
+    ///
+    /// # Errors
+    /// Invalid deployed inertia or geometry.
+    pub fn apply_requests(&mut self, r: &DeviceRequests) -> Result<(), PlantError> {
+        for (device, on) in [
+            (Device::GyroCoarse, r.gyro_coarse),
+            (Device::GyroPrecise, r.gyro_precise),
+            (Device::SunSensor, r.sun_sensor),
+            (Device::MagInner, r.mag_inner),
+            (Device::MagOuter, r.mag_outer),
+            (Device::StarTracker, r.star_tracker),
+            (Device::Magnetorquers, r.magnetorquers),
+        ] {
+            self.set_power(device, on);
+        }
+        self.wheels_powered = r.wheels;
+        if r.deploy_panels {
+            self.deploy_part(Deployable::SolarPanels)?;
+        }
+        if r.deploy_outer_mag {
+            self.deploy_part(Deployable::OuterMagnetometer)?;
+        }
+        Ok(())
+    }
+
+    /// Deploys one part unless its deployment is scripted to fail; returns whether it is out.
+    ///
+    /// # Errors
+    /// Invalid deployed inertia or geometry.
+    pub fn deploy_part(&mut self, part: Deployable) -> Result<bool, PlantError> {
+        if self.deploy_faults.binary_search(&part).is_ok() {
+            return Ok(match part {
+                Deployable::SolarPanels => self.deployed,
+                Deployable::OuterMagnetometer => self.outer_mag_deployed,
+            });
+        }
+        match part {
+            Deployable::SolarPanels => self.deploy_panels()?,
+            Deployable::OuterMagnetometer => self.outer_mag_deployed = true,
+        }
+        Ok(true)
+    }
+
+    /// Deploys the solar panels and the outer magnetometer (each unless scripted to fail): see
+    /// [`Plant::deploy_part`].
     ///
     /// # Errors
     /// Invalid deployed inertia or geometry.
     pub fn deploy(&mut self) -> Result<(), PlantError> {
+        self.deploy_part(Deployable::SolarPanels)?;
+        self.deploy_part(Deployable::OuterMagnetometer)?;
+        Ok(())
+    }
+
+    /// Deploys the solar panels: inertia and geometry switch to the deployed values. The body
+    /// rate is set so that angular momentum is conserved.
+    fn deploy_panels(&mut self) -> Result<(), PlantError> {
         if self.deployed {
             return Ok(());
         }
@@ -617,7 +795,7 @@ impl Plant {
             let m = g
                 .measure(dt, &omega)
                 .map_err(|e| sensor_err("gyro_coarse")(&e))?;
-            if self.off.binary_search(&Device::GyroCoarse).is_err() {
+            if self.is_on(Device::GyroCoarse) {
                 frame.gyro_coarse_rad_s = m.into();
                 frame.valid |= SensorFrame::VALID_GYRO_COARSE;
             }
@@ -626,7 +804,7 @@ impl Plant {
             let m = g
                 .measure(dt, &omega)
                 .map_err(|e| sensor_err("gyro_precise")(&e))?;
-            if self.off.binary_search(&Device::GyroPrecise).is_err() {
+            if self.is_on(Device::GyroPrecise) {
                 frame.gyro_precise_rad_s = m.into();
                 frame.valid |= SensorFrame::VALID_GYRO_PRECISE;
             }
@@ -651,7 +829,7 @@ impl Plant {
                 })
                 .map_err(|e| sensor_err("sun_sensor")(&e))?;
             if let Some(r) = reading
-                && self.off.binary_search(&Device::SunSensor).is_err()
+                && self.is_on(Device::SunSensor)
             {
                 frame.sun_b = r.sun_dir_b.into_inner().into();
                 frame.valid |= SensorFrame::VALID_SUN;
@@ -659,14 +837,14 @@ impl Plant {
         }
         let conditions = MagnetometerConditions {
             torquers_active: self.torquers_active,
-            deployed: self.deployed,
+            deployed: self.outer_mag_deployed,
         };
         if let Some(m) = &mut self.mag_inner {
             let r = m
                 .measure(dt, &b_b, conditions)
                 .map_err(|e| sensor_err("mag_inner")(&e))?;
             if let Some(b) = r
-                && self.off.binary_search(&Device::MagInner).is_err()
+                && self.is_on(Device::MagInner)
             {
                 frame.mag_inner_t = b.into();
                 frame.valid |= SensorFrame::VALID_MAG_INNER;
@@ -677,7 +855,7 @@ impl Plant {
                 .measure(dt, &b_b, conditions)
                 .map_err(|e| sensor_err("mag_outer")(&e))?;
             if let Some(b) = r
-                && self.off.binary_search(&Device::MagOuter).is_err()
+                && self.is_on(Device::MagOuter)
             {
                 frame.mag_outer_t = b.into();
                 frame.valid |= SensorFrame::VALID_MAG_OUTER;
@@ -688,12 +866,19 @@ impl Plant {
                 .measure(dt, &q, Some(&sun_b), &omega)
                 .map_err(|e| sensor_err("star_tracker")(&e))?;
             if let Some(qm) = r
-                && self.off.binary_search(&Device::StarTracker).is_err()
+                && self.is_on(Device::StarTracker)
             {
                 frame.star_tracker_q = to_thesis(&qm);
                 frame.valid |= SensorFrame::VALID_STAR_TRACKER;
             }
         }
+
+        if let Some(b) = &self.battery {
+            frame.battery_level = b.level();
+            frame.valid |= SensorFrame::VALID_POWER;
+        }
+        frame.status = self.status_bits();
+        frame.valid |= SensorFrame::VALID_STATUS;
 
         let telemetry = self
             .spacecraft
@@ -734,6 +919,99 @@ impl Plant {
             truth.wheel_speeds_rad_s[i] = r.speed_rad_s;
         }
         Ok((frame, telemetry, truth))
+    }
+
+    /// Availability bits of [`SensorFrame::status`].
+    fn status_bits(&self) -> u32 {
+        let s = &self.setup.sensors;
+        let ok = |fitted: bool, d: Device| fitted && self.failed.binary_search(&d).is_err();
+        let mut bits = 0;
+        for (fitted, device, bit) in [
+            (
+                s.gyro_coarse.is_some(),
+                Device::GyroCoarse,
+                SensorFrame::STATUS_GYRO_COARSE,
+            ),
+            (
+                s.gyro_precise.is_some(),
+                Device::GyroPrecise,
+                SensorFrame::STATUS_GYRO_PRECISE,
+            ),
+            (
+                s.sun_sensor.is_some(),
+                Device::SunSensor,
+                SensorFrame::STATUS_SUN_SENSOR,
+            ),
+            (
+                s.mag_inner.is_some(),
+                Device::MagInner,
+                SensorFrame::STATUS_MAG_INNER,
+            ),
+            (
+                s.mag_outer.is_some() && self.outer_mag_deployed,
+                Device::MagOuter,
+                SensorFrame::STATUS_MAG_OUTER,
+            ),
+            (
+                s.star_tracker.is_some(),
+                Device::StarTracker,
+                SensorFrame::STATUS_STAR_TRACKER,
+            ),
+            (
+                true,
+                Device::Magnetorquers,
+                SensorFrame::STATUS_MAGNETORQUERS,
+            ),
+        ] {
+            if ok(fitted, device) {
+                bits |= bit;
+            }
+        }
+        if self.outer_mag_deployed {
+            bits |= SensorFrame::STATUS_OUTER_MAG_DEPLOYED;
+        }
+        if self.deployed {
+            bits |= SensorFrame::STATUS_SOLAR_PANELS_DEPLOYED;
+        }
+        bits
+    }
+
+    /// The load of what is powered \[W\], summed in a fixed order.
+    fn load_w(&self, p: &PowerParams) -> f64 {
+        let l = &p.loads;
+        let s = &self.setup.sensors;
+        let mut load = l.base_w;
+        for (fitted, device, w) in [
+            (s.gyro_coarse.is_some(), Device::GyroCoarse, l.gyro_coarse_w),
+            (
+                s.gyro_precise.is_some(),
+                Device::GyroPrecise,
+                l.gyro_precise_w,
+            ),
+            (s.sun_sensor.is_some(), Device::SunSensor, l.sun_sensor_w),
+            (s.mag_inner.is_some(), Device::MagInner, l.mag_inner_w),
+            (s.mag_outer.is_some(), Device::MagOuter, l.mag_outer_w),
+            (
+                s.star_tracker.is_some(),
+                Device::StarTracker,
+                l.star_tracker_w,
+            ),
+        ] {
+            if fitted && self.is_on(device) {
+                load += w;
+            }
+        }
+        if self.torquers_active {
+            load += l.magnetorquers_w;
+        }
+        if self.wheels_powered {
+            for w in &self.wheels {
+                if w.health == WheelHealth::Nominal {
+                    load += l.wheel_w;
+                }
+            }
+        }
+        load
     }
 
     /// Integrates from step `k` to `k+1` under the commands of step `k`.
@@ -794,11 +1072,34 @@ impl Plant {
         }
         let external = gg + aero + srp + mtq;
         self.last_torques = [gg, aero, srp, mtq];
+        if let (Some(p), Some(_)) = (&self.setup.power, &self.battery) {
+            let panels = if self.deployed {
+                &p.panels_deployed
+            } else {
+                &p.panels_stowed
+            };
+            let au = adcs_environment::constants::AU_M / env.sun_distance_m;
+            let generation = generation_w(
+                panels,
+                &to_body(&q, &env.sun_gci),
+                p.solar_constant_w_m2 * au * au,
+                env.in_eclipse,
+            );
+            let load = self.load_w(p);
+            if let Some(b) = &mut self.battery {
+                b.step(self.setup.dt_s, generation, load);
+            }
+            self.last_power = PowerSample {
+                generation_w: generation,
+                load_w: load,
+            };
+        }
 
         // Commands by rotor index; a missing command means unpowered for this step.
         let mut commanded: [Option<f64>; MAX_WHEELS] = [None; MAX_WHEELS];
         for c in wheel_commands {
-            if c.valid & WheelCommand::VALID_TORQUE == 0 {
+            // Wheels switched off (low power): every rotor unpowered, whatever its node says.
+            if !self.wheels_powered || c.valid & WheelCommand::VALID_TORQUE == 0 {
                 continue;
             }
             if !c.torque_cmd_nm.is_finite() {

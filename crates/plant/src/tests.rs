@@ -47,6 +47,7 @@ fn setup(disturbances: DisturbanceSwitches, seed: u64) -> PlantSetup {
         resolution: Resolution::default(),
         albedo: AlbedoParams::default(),
         eclipse: EclipseParams::default(),
+        power: None,
     }
 }
 
@@ -212,4 +213,86 @@ fn stuck_wheel_is_held_at_zero() {
     assert_eq!(plant.spacecraft().rotors()[idx].speed_rad_s, 0.0);
     let drift = (plant.spacecraft().angular_momentum_inertial() - h0).norm() / h0.norm();
     assert!(drift < 1e-9, "{drift:e}");
+}
+
+fn power() -> adcs_power::PowerParams {
+    adcs_power::PowerParams {
+        capacity_wh: 50.0,
+        initial_level: 0.5,
+        solar_constant_w_m2: adcs_power::SOLAR_CONSTANT_W_M2,
+        panels_stowed: vec![adcs_power::SolarPanel {
+            normal_b: [0.0, 0.0, -1.0],
+            area_m2: 0.2,
+            efficiency: 0.15,
+        }],
+        panels_deployed: vec![adcs_power::SolarPanel {
+            normal_b: [0.0, 0.0, -1.0],
+            area_m2: 1.0,
+            efficiency: 0.15,
+        }],
+        loads: adcs_power::Loads {
+            base_w: 10.0,
+            gyro_coarse_w: 0.0,
+            gyro_precise_w: 2.0,
+            sun_sensor_w: 0.0,
+            mag_inner_w: 0.0,
+            mag_outer_w: 0.0,
+            star_tracker_w: 0.0,
+            magnetorquers_w: 0.0,
+            wheel_w: 1.0,
+        },
+    }
+}
+
+#[test]
+fn the_battery_integrates_generation_minus_the_powered_loads() {
+    // Energy closes step by step: ΔE = (P_gen − P_load) Δt with the plant's own figures, the
+    // load being the sum of what is powered (base 10 + precise gyro 2 + 4 wheels × 1 = 16 W).
+    let mut s = setup(NO_DISTURBANCES, 1);
+    s.power = Some(power());
+    let mut plant = Plant::new(s).unwrap();
+    let capacity_j = 50.0 * 3600.0;
+    let mut e = plant.battery_level().unwrap() * capacity_j;
+    for _ in 0..50 {
+        let (frame, _, truth) = plant.sense().unwrap();
+        assert_ne!(frame.valid & SensorFrame::VALID_POWER, 0);
+        let cmds = commands(&plant, 0.0);
+        plant.advance(&cmds, None).unwrap();
+        let p = plant.last_power();
+        assert_eq!(p.load_w, 16.0);
+        if truth.eclipse == 1 {
+            assert_eq!(p.generation_w, 0.0);
+        }
+        e += (p.generation_w - p.load_w) * 1.0;
+        let now = plant.battery_level().unwrap() * capacity_j;
+        assert!((now - e).abs() < 1e-9 * capacity_j, "{now} vs {e}");
+    }
+    plant.set_power(Device::GyroPrecise, false);
+    plant.sense().unwrap();
+    plant.advance(&[], None).unwrap();
+    // Precise gyro off: base 10 + 4 powered wheels × 1 = 14 W.
+    assert_eq!(plant.last_power().load_w, 14.0);
+}
+
+#[test]
+fn failed_devices_give_nothing_and_deployment_faults_hold() {
+    let mut plant = Plant::new(setup(NO_DISTURBANCES, 1)).unwrap();
+    plant.fail_device(Device::StarTracker);
+    plant.set_deploy_fault(Deployable::OuterMagnetometer);
+    let (frame, _, _) = plant.sense().unwrap();
+    assert_eq!(frame.valid & SensorFrame::VALID_STAR_TRACKER, 0);
+    assert_eq!(frame.status & SensorFrame::STATUS_STAR_TRACKER, 0);
+    assert_ne!(frame.status & SensorFrame::STATUS_GYRO_PRECISE, 0);
+    plant.advance(&[], None).unwrap();
+    plant.deploy().unwrap();
+    let (frame, _, _) = plant.sense().unwrap();
+    // Panels out, boom stuck: no outer magnetometer, and its availability bit stays clear.
+    assert_ne!(frame.status & SensorFrame::STATUS_SOLAR_PANELS_DEPLOYED, 0);
+    assert_eq!(frame.status & SensorFrame::STATUS_OUTER_MAG_DEPLOYED, 0);
+    assert_eq!(frame.valid & SensorFrame::VALID_MAG_OUTER, 0);
+    assert_eq!(frame.status & SensorFrame::STATUS_MAG_OUTER, 0);
+    plant.recover_device(Device::StarTracker);
+    plant.advance(&[], None).unwrap();
+    let (frame, _, _) = plant.sense().unwrap();
+    assert_ne!(frame.status & SensorFrame::STATUS_STAR_TRACKER, 0);
 }

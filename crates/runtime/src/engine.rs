@@ -11,10 +11,13 @@
 //!    `DipoleCommand(k−1)` (one-step latency on the mode and the coil state).
 //! 4. modes computes `ModeState(k)` from `AttitudeBus(k)` and `SensorFrame(k)`.
 //! 5. each wheel node `l`, in id order, computes `WheelCommand_l(k)` and `WheelStatus_l(k)` from
-//!    `AttitudeBus(k)`, its own `WheelTelemetry_l(k)` and `ModeState(k)`. No wheel sees another's.
+//!    `AttitudeBus(k)`, its own `WheelTelemetry_l(k)` and `ModeState(k)`. No wheel sees another's
+//!    state; the `registry` distribution law also reads the `(id, axis)` of every
+//!    `WheelStatus(k−1)` (empty at step 0; the in-process engine only).
 //! 6. mtq computes `DipoleCommand(k)` from `SensorFrame(k)`, `AttitudeBus(k)`, every
 //!    `WheelStatus(k)` and `ModeState(k)`.
-//! 7. plant integrates `k → k+1` under `WheelCommand(k)` and `DipoleCommand(k)`.
+//! 7. plant applies the device requests of `ModeState(k)` (powers, deployment; the full mode
+//!    manager only) and integrates `k → k+1` under `WheelCommand(k)` and `DipoleCommand(k)`.
 //!
 //! Inputs are matched by step number; nothing reads "the latest sample". Sums over wheels run
 //! in id order. Randomness lives only in the plant, seeded from (scenario seed, device id).
@@ -84,6 +87,8 @@ pub struct Engine {
     wheels: Vec<WheelRole>,
     last_modes: Option<ModeState>,
     last_dipole: Option<DipoleCommand>,
+    /// `WheelStatus(k−1)`, id order: the registry of present wheels for the `registry` law.
+    last_status: Vec<WheelStatus>,
 }
 
 impl Engine {
@@ -94,7 +99,7 @@ impl Engine {
     pub fn new(scenario: &Scenario) -> Result<Self, RunError> {
         let plant = PlantRole::new(scenario)?;
         let ads = AdsRole::new(scenario)?;
-        let modes = ModesRole::new()?;
+        let modes = ModesRole::for_scenario(scenario)?;
         let mtq = MtqRole::new()?;
         let mut engine = Self {
             scenario: scenario.clone(),
@@ -105,6 +110,7 @@ impl Engine {
             wheels: Vec::new(),
             last_modes: None,
             last_dipole: None,
+            last_status: Vec::new(),
         };
         for spec in &scenario.devices.wheels {
             engine.start_wheel_node(spec)?;
@@ -146,13 +152,20 @@ impl Engine {
         let modes = self.modes.step(k, &sensors, &attitude);
         let mut commands = Vec::with_capacity(self.wheels.len());
         let mut status = Vec::with_capacity(self.wheels.len());
+        let registry: Vec<(u32, [f64; 3])> = self
+            .last_status
+            .iter()
+            .map(|s| (s.wheel_id, s.axis_b))
+            .collect();
         for wheel in &mut self.wheels {
             let own = telemetry.iter().find(|t| t.wheel_id == wheel.id());
-            let (command, report) = wheel.step(k, &attitude, own, &modes);
+            let (command, report) =
+                wheel.step_with_registry(k, &attitude, own, &modes, Some(&registry));
             commands.push(command);
             status.push(report);
         }
         let dipole = self.mtq.step(k, &sensors, &attitude, &status, &modes);
+        self.plant.apply_modes(&modes)?;
         self.plant.advance(&commands, &dipole)?;
         observer
             .on_step(&StepMessages {
@@ -170,6 +183,7 @@ impl Engine {
             .map_err(RunError::Step)?;
         self.last_modes = Some(modes);
         self.last_dipole = Some(dipole);
+        self.last_status = status;
         Ok(())
     }
 

@@ -3,12 +3,18 @@
 
 pub mod engine;
 pub mod lifecycle;
+pub mod mission;
 pub mod recorder;
+pub mod replay;
 pub mod roles;
 pub mod scenario;
 pub mod summary;
+pub mod views;
 
 pub use engine::{Engine, Observer, RunError, StepMessages};
 pub use recorder::{Fanout, Recorder};
-pub use scenario::{DEFAULT_SCENARIO, DEFAULT_SCENARIO_NAME, Scenario, ScenarioError};
+pub use scenario::{
+    MISSION_SCENARIO, MISSION_SCENARIO_NAME, ROLL30_SCENARIO, ROLL30_SCENARIO_NAME, Scenario,
+    ScenarioError,
+};
 pub use summary::{Metrics, Summary};

@@ -12,7 +12,10 @@
 //!   watchdog); a `Failed` wheel's node still runs (its rotor failed), so it is no node event;
 //! - at the end of the recording every node still running stops at the last step;
 //! - a non-wheel node lost over `ipc` ends the run: the recorder notes it with [`NodeLog::lost`]
-//!   at the step it was waiting for, then stops.
+//!   at the step it was waiting for when the bus names the dead node; when the loss reaches it
+//!   second-hand (the first node to notice cleans the dead one up and stops, and the others
+//!   follow) it cannot tell who failed, and [`NodeLog::abandon`] writes no orderly stops: the
+//!   launcher's error names the node.
 //!
 //! The records go to the recording's `/nodes` channel beside `/membership`.
 
@@ -54,6 +57,8 @@ pub fn wheel_node(name: &str) -> String {
 /// Derives the lifecycle log from the steps a recorder sees.
 #[derive(Debug, Default)]
 pub struct NodeLog {
+    /// The wheel nodes of the scenario's initial wheel set, started with the fixed nodes.
+    initial_wheels: Vec<String>,
     /// Nodes on the bus now, in the order they started.
     running: Vec<String>,
     /// Last step seen.
@@ -61,9 +66,13 @@ pub struct NodeLog {
 }
 
 impl NodeLog {
-    /// A log with nothing seen yet.
-    pub fn new() -> Self {
-        Self::default()
+    /// A log with nothing seen yet, for a run whose initial wheels are named `initial_wheels`
+    /// (scenario order).
+    pub fn new(initial_wheels: &[String]) -> Self {
+        Self {
+            initial_wheels: initial_wheels.iter().map(|n| wheel_node(n)).collect(),
+            ..Self::default()
+        }
     }
 
     /// The events of one step, in a fixed order: at step 0 the fixed nodes, then the wheels'
@@ -71,13 +80,14 @@ impl NodeLog {
     pub fn on_step(&mut self, m: &StepMessages<'_>) -> Vec<NodeEvent> {
         let mut out = Vec::new();
         if self.last_step.is_none() {
-            for node in FIXED_NODES {
-                self.running.push(node.to_string());
+            let initial = FIXED_NODES.iter().map(|n| n.to_string());
+            for node in initial.chain(self.initial_wheels.clone()) {
                 out.push(NodeEvent {
                     step: m.step,
-                    node: node.to_string(),
+                    node: node.clone(),
                     event: NodeEventKind::Started,
                 });
+                self.running.push(node);
             }
         }
         self.last_step = Some(m.step);
@@ -94,6 +104,9 @@ impl NodeLog {
         let node = wheel_node(name);
         let event = match MembershipChange::try_from(m.change).ok()? {
             MembershipChange::Joined => {
+                if self.running.contains(&node) {
+                    return None;
+                }
                 self.running.push(node.clone());
                 NodeEventKind::Started
             }
@@ -125,6 +138,13 @@ impl NodeLog {
             node: node.to_string(),
             event: NodeEventKind::Lost,
         })
+    }
+
+    /// The run ended on a failure the recorder cannot attribute (a node vanished and the others
+    /// stopped in a cascade): no node is said to have stopped in an orderly way; the launcher's
+    /// error names the node that failed.
+    pub fn abandon(&mut self) {
+        self.running.clear();
     }
 
     /// The end of the recording: every node still running stops at the last step seen.
@@ -192,7 +212,9 @@ mod tests {
     fn every_node_starts_once_and_stops_or_is_lost_once() {
         use MembershipChange::{Failed, Joined, Left};
         use NodeEventKind::{Lost, Started, Stopped};
-        let mut log = NodeLog::new();
+        let mut log = NodeLog::new(&["rw1".to_string()]);
+        // The initial wheels start with the fixed nodes; a Joined record of one is no second
+        // start.
         let first = step(&mut log, 0, &[membership(0, "rw1", Joined)]);
         assert_eq!(
             short(&first),
@@ -232,6 +254,14 @@ mod tests {
                 (9, "recorder", Stopped),
             ]
         );
+        assert!(log.finish().is_empty());
+    }
+
+    #[test]
+    fn an_abandoned_log_claims_no_orderly_stop() {
+        let mut log = NodeLog::new(&[]);
+        assert_eq!(step(&mut log, 0, &[]).len(), FIXED_NODES.len());
+        log.abandon();
         assert!(log.finish().is_empty());
     }
 }

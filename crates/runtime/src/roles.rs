@@ -58,10 +58,13 @@ pub fn ads_config(scenario: &Scenario) -> AdsConfig {
             ..Default::default()
         },
         inertia_estimate_kg_m2: inertia,
-        target: TargetConfig::Lvlh {
-            roll_rad: roll,
-            pitch_rad: pitch,
-            yaw_rad: yaw,
+        target: match scenario.control.target_q_bi {
+            Some(q_bi) => TargetConfig::Inertial { q_bi },
+            None => TargetConfig::Lvlh {
+                roll_rad: roll,
+                pitch_rad: pitch,
+                yaw_rad: yaw,
+            },
         },
         gains: GainsConfig::Explicit {
             omega_n_rad_s: scenario.control.omega_n_rad_s,
@@ -110,11 +113,24 @@ pub fn wheel_config(spec: &WheelSpec, scenario: &Scenario) -> WheelConfig {
         spin_inertia_kg_m2: hw.params.rotor_inertia_kg_m2,
         max_torque_nm: hw.params.current_limit_a * hw.params.torque_constant_nm_per_a,
         max_momentum_nms: hw.params.max_momentum_nms(),
-        distribution: Default::default(),
+        distribution: spec.distribution,
+        // What a central allocator designed for the scenario's initial wheels would know (used
+        // by the `pseudo_inverse` law only).
+        design_assembly: {
+            let mut list: Vec<(u32, [f64; 3])> = scenario
+                .devices
+                .wheels
+                .iter()
+                .map(|w| (w.id, Scenario::wheel_hardware(w).axis_b.into_inner().into()))
+                .collect();
+            list.sort_by_key(|(id, _)| *id);
+            list
+        },
         momentum_management: adcs_fsw::wheel::MomentumManagementConfig {
             enabled: scenario.control.momentum_management,
             ..Default::default()
         },
+        blind_max_rate_rad_s: adcs_fsw::wheel::BLIND_MAX_RATE_RAD_S,
     }
 }
 
@@ -164,6 +180,7 @@ pub fn live_wheel_spec(name: &str, id: u32, axis: [f64; 3]) -> Result<WheelSpec,
         axis: [u.x, u.y, u.z],
         initial_speed_rpm: 0.0,
         params: None,
+        distribution: Default::default(),
     })
 }
 
@@ -438,7 +455,13 @@ impl PlantRole {
                 TimelineEvent::Deploy { .. } => {
                     self.plant.deploy().map_err(|e| step_err(k, &e))?;
                 }
-                TimelineEvent::Attitude { .. } => {}
+                TimelineEvent::FailDevice { device, .. } => self.plant.fail_device(*device),
+                TimelineEvent::RecoverDevice { device, .. } => self.plant.recover_device(*device),
+                TimelineEvent::DeployFault { part, .. } => self.plant.set_deploy_fault(*part),
+                TimelineEvent::LowPower { battery_level, .. } => {
+                    self.plant.set_battery_level(*battery_level);
+                }
+                TimelineEvent::Attitude { .. } | TimelineEvent::Gains { .. } => {}
             }
         }
         out.joined = joined;
@@ -531,6 +554,40 @@ impl PlantRole {
             .map_err(|e| RunError::Step(e.to_string()))
     }
 
+    /// Step 6b: the mode manager's device requests of `ModeState(k)` (sensor and actuator power,
+    /// deployment), when it carries them ([`ModeState::VALID_COMMANDS`], the full manager of
+    /// thesis ch. 11); the minimal manager's state changes nothing here.
+    ///
+    /// # Errors
+    /// A deployment the plant refuses (invalid deployed inertia or geometry).
+    pub fn apply_modes(&mut self, modes: &ModeState) -> Result<(), RunError> {
+        use adcs_fsw::modes::{
+            FLAG_COARSE_GYRO, FLAG_INNER_MAG, FLAG_MAGNETORQUERS, FLAG_OUTER_MAG,
+            FLAG_OUTER_MAG_DEPLOY, FLAG_PRECISE_GYRO, FLAG_SOLAR_PANELS, FLAG_STAR_TRACKER,
+            FLAG_SUN_SENSOR, FLAG_WHEELS,
+        };
+        let need = ModeState::VALID_MODES | ModeState::VALID_COMMANDS;
+        if modes.valid & need != need {
+            return Ok(());
+        }
+        let f = |bit: u32| modes.flags & bit != 0;
+        let k = self.plant.step_number();
+        self.plant
+            .apply_requests(&adcs_plant::DeviceRequests {
+                gyro_coarse: f(FLAG_COARSE_GYRO),
+                gyro_precise: f(FLAG_PRECISE_GYRO),
+                sun_sensor: f(FLAG_SUN_SENSOR),
+                mag_inner: f(FLAG_INNER_MAG),
+                mag_outer: f(FLAG_OUTER_MAG),
+                star_tracker: f(FLAG_STAR_TRACKER),
+                magnetorquers: f(FLAG_MAGNETORQUERS),
+                wheels: f(FLAG_WHEELS),
+                deploy_panels: f(FLAG_SOLAR_PANELS),
+                deploy_outer_mag: f(FLAG_OUTER_MAG_DEPLOY),
+            })
+            .map_err(|e| step_err(k, &e))
+    }
+
     /// Step 7: integrates `k → k+1` under the wheel commands (ascending id) and the dipole command
     /// (ignored unless `VALID_DIPOLE`).
     ///
@@ -549,11 +606,17 @@ impl PlantRole {
     }
 }
 
-/// The attitude determination node and its timeline events (target, inertia estimate).
+/// The attitude determination node and its timeline events (target, inertia estimate), and
+/// what the full mode manager commands (target, dynamic or cruise gains) and the plant reports
+/// (deployed panels: the inertia estimate switches to the deployed one).
 pub struct AdsRole {
     scenario: Scenario,
     ads: AdsNode,
     cursor: TimelineCursor,
+    /// The inertia estimate in use is the deployed one.
+    deployed_inertia: bool,
+    /// Last applied mode-manager command: LVLH Euler angles and the dynamic-control flag.
+    applied: Option<([f64; 3], bool)>,
 }
 
 impl AdsRole {
@@ -568,7 +631,55 @@ impl AdsRole {
             scenario: scenario.clone(),
             ads,
             cursor: TimelineCursor::default(),
+            deployed_inertia: scenario.spacecraft.deployed,
+            applied: None,
         })
+    }
+
+    /// The full mode manager's commands of `ModeState(k−1)`: the LVLH target (table 9 roll,
+    /// pitch, yaw commands) and the gains (`dynamic_control_flag`: ωn 0.1 rad/s, ζ 1.5; else
+    /// cruise 0.01 rad/s, 3), applied when they change; and the deployed inertia estimate once
+    /// the sensor frame reports the panels deployed.
+    fn follow(
+        &mut self,
+        k: u64,
+        sensors: &SensorFrame,
+        modes: Option<&ModeState>,
+    ) -> Result<(), RunError> {
+        if !self.deployed_inertia
+            && sensors.valid & SensorFrame::VALID_STATUS != 0
+            && sensors.status & SensorFrame::STATUS_SOLAR_PANELS_DEPLOYED != 0
+        {
+            let j = self.scenario.spacecraft.inertia_deployed_kg_m2;
+            self.ads
+                .set_inertia_estimate(&Matrix3::from_fn(|i, c| j[i][c]))
+                .map_err(|e| step_err(k, &e))?;
+            self.deployed_inertia = true;
+        }
+        let need = ModeState::VALID_MODES | ModeState::VALID_COMMANDS;
+        let Some(m) = modes.filter(|m| m.valid & need == need) else {
+            return Ok(());
+        };
+        let command = (
+            m.attitude_command_rad,
+            m.flags & adcs_fsw::modes::FLAG_DYNAMIC_CONTROL != 0,
+        );
+        if self.applied == Some(command) {
+            return Ok(());
+        }
+        let [r, p, y] = command.0;
+        self.ads
+            .set_target_euler123(r, p, y)
+            .map_err(|e| step_err(k, &e))?;
+        self.ads
+            .set_gains(if command.1 {
+                GainsConfig::Dynamic
+            } else {
+                GainsConfig::Cruise
+            })
+            .map_err(|e| step_err(k, &e))?;
+        self.applied = Some(command);
+        Ok(())
     }
 
     /// Whether the node reads the truth (perfect navigation).
@@ -598,6 +709,19 @@ impl AdsRole {
                     self.ads
                         .set_inertia_estimate(&m)
                         .map_err(|e| step_err(k, &e))?;
+                    self.deployed_inertia = true;
+                }
+                TimelineEvent::Gains {
+                    omega_n_rad_s,
+                    zeta,
+                    ..
+                } => {
+                    self.ads
+                        .set_gains(GainsConfig::Explicit {
+                            omega_n_rad_s,
+                            zeta,
+                        })
+                        .map_err(|e| step_err(k, &e))?;
                 }
                 TimelineEvent::Attitude { euler123_deg, .. } => {
                     let [r, p, y] = euler123_deg.map(f64::to_radians);
@@ -608,6 +732,7 @@ impl AdsRole {
                 _ => {}
             }
         }
+        self.follow(k, sensors, last_modes)?;
         let perfect = self.needs_truth();
         Ok(self
             .ads
@@ -639,6 +764,26 @@ impl ModesRole {
         let modes =
             ModesNode::new(&modes_config()).map_err(|e| RunError::Setup(format!("modes: {e}")))?;
         Ok(Self { modes })
+    }
+
+    /// Builds the mode manager of a scenario: the eight machines of thesis ch. 11 when it has a
+    /// `[modes]` section, else [`ModesRole::new`].
+    ///
+    /// # Errors
+    /// The node refuses its configuration.
+    pub fn for_scenario(scenario: &Scenario) -> Result<Self, RunError> {
+        match &scenario.modes {
+            Some(m) => Ok(Self {
+                modes: ModesNode::with_machines(m, &scenario.simulation.start_utc)
+                    .map_err(|e| RunError::Setup(format!("modes: {e}")))?,
+            }),
+            None => Self::new(),
+        }
+    }
+
+    /// The mode manager.
+    pub fn node(&self) -> &ModesNode {
+        &self.modes
     }
 
     /// Step 4: `ModeState(k)` from `AttitudeBus(k)` and `SensorFrame(k)`.
@@ -697,13 +842,26 @@ impl WheelRole {
         telemetry: Option<&WheelTelemetry>,
         modes: &ModeState,
     ) -> (WheelCommand, WheelStatus) {
+        self.step_with_registry(k, attitude, telemetry, modes, None)
+    }
+
+    /// [`Self::step`] with the registry of present wheels, `(id, axis)` sorted by id, read from
+    /// the previous step's `WheelStatus` messages (used by the `registry` distribution law only).
+    pub fn step_with_registry(
+        &mut self,
+        k: u64,
+        attitude: &AttitudeBus,
+        telemetry: Option<&WheelTelemetry>,
+        modes: &ModeState,
+        registry: Option<&[adcs_fsw::wheel::RegistryEntry]>,
+    ) -> (WheelCommand, WheelStatus) {
         let out = self.node.step(
             k,
             &WheelInputs {
                 attitude: Some(attitude),
                 telemetry,
                 modes: Some(modes),
-                registry: None,
+                registry,
             },
         );
         (out.command, out.status)
@@ -753,7 +911,7 @@ impl MtqRole {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::DEFAULT_SCENARIO;
+    use crate::scenario::ROLL30_SCENARIO;
 
     const SWAP: &str = include_str!("../../../scenarios/wheel_swap.toml");
 
@@ -818,13 +976,13 @@ mod tests {
                 (800, 5, MembershipChange::Joined)
             ]
         );
-        let d = Scenario::parse("roll30", DEFAULT_SCENARIO).unwrap();
+        let d = Scenario::parse("roll30", ROLL30_SCENARIO).unwrap();
         assert_eq!(PlantRole::new(&d).unwrap().live_wheels(), [1, 2, 3, 4]);
     }
 
     #[test]
     fn live_changes_apply_at_the_next_boundary_and_refuse_duplicates() {
-        let mut s = Scenario::parse("roll30", DEFAULT_SCENARIO).unwrap();
+        let mut s = Scenario::parse("roll30", ROLL30_SCENARIO).unwrap();
         s.simulation.duration_s = 5.0;
         let mut plant = PlantRole::new(&s).unwrap();
         let none = DipoleCommand::default();

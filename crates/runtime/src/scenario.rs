@@ -13,10 +13,12 @@ use adcs_environment::{
     EclipseParams, Epoch, KeplerElements, NodePass, Orbit, PropagationOptions, SunSynchronousSpec,
     parse_utc,
 };
+use adcs_fsw::modes::machines::MachinesConfig;
 use adcs_geomag::ModelKind;
 use adcs_plant::{
-    Device, DisturbanceSwitches, PlantSetup, SensorSuite, SpaceWeather, WheelHardware,
+    Deployable, Device, DisturbanceSwitches, PlantSetup, SensorSuite, SpaceWeather, WheelHardware,
 };
+use adcs_power::PowerParams;
 use nalgebra::{Matrix3, Unit, UnitQuaternion, Vector3};
 use serde::Deserialize;
 
@@ -190,6 +192,11 @@ pub struct WheelSpec {
     /// Motor and rotor parameters; default: the table 7 wheel.
     #[serde(default)]
     pub params: Option<WheelParams>,
+    /// How this wheel's node shares the control torque: `dot` (default, eq. 132),
+    /// `pseudo_inverse` (its row of the central eq. 101–102 for the scenario's initial wheels),
+    /// `registry` (minimum-norm row from the wheels present) or `blind` (adaptive row).
+    #[serde(default)]
+    pub distribution: adcs_fsw::wheel::DistributionLaw,
 }
 
 /// A sensor of the suite, by name.
@@ -329,6 +336,44 @@ pub enum TimelineEvent {
         /// Roll, pitch, yaw \[deg\].
         euler123_deg: [f64; 3],
     },
+    /// New PD gains (§10.1, eq. 152–153), switched at run time: the thesis' dynamic set is
+    /// `omega_n_rad_s = 0.1, zeta = 1.5`, its cruise set `0.01, 3`.
+    Gains {
+        /// Time \[s\].
+        t_s: f64,
+        /// Natural frequency ωn \[rad/s\].
+        omega_n_rad_s: f64,
+        /// Damping ζ.
+        zeta: f64,
+    },
+    /// A sensor or the magnetorquers fail: no measurement (no torque), status bit cleared.
+    FailDevice {
+        /// Time \[s\].
+        t_s: f64,
+        /// The device.
+        device: Device,
+    },
+    /// A failed device works again.
+    RecoverDevice {
+        /// Time \[s\].
+        t_s: f64,
+        /// The device.
+        device: Device,
+    },
+    /// The deployment of a part will fail: later deployment requests do nothing.
+    DeployFault {
+        /// Time \[s\].
+        t_s: f64,
+        /// `solar_panels` or `outer_magnetometer`.
+        part: Deployable,
+    },
+    /// Scripted low power: the battery's state of charge drops to `battery_level` (needs `[power]`).
+    LowPower {
+        /// Time \[s\].
+        t_s: f64,
+        /// State of charge after the event, 0…1.
+        battery_level: f64,
+    },
 }
 
 impl TimelineEvent {
@@ -341,7 +386,12 @@ impl TimelineEvent {
             | TimelineEvent::AddWheel { t_s, .. }
             | TimelineEvent::Power { t_s, .. }
             | TimelineEvent::Deploy { t_s }
-            | TimelineEvent::Attitude { t_s, .. } => *t_s,
+            | TimelineEvent::Attitude { t_s, .. }
+            | TimelineEvent::Gains { t_s, .. }
+            | TimelineEvent::FailDevice { t_s, .. }
+            | TimelineEvent::RecoverDevice { t_s, .. }
+            | TimelineEvent::DeployFault { t_s, .. }
+            | TimelineEvent::LowPower { t_s, .. } => *t_s,
         }
     }
 }
@@ -370,6 +420,9 @@ pub struct ControlSpec {
     pub zeta: f64,
     /// Blind null-space momentum management in every wheel (eq. 179).
     pub momentum_management: bool,
+    /// Inertially fixed target `q̄_BI` (scalar last) instead of the LVLH one; the benchmark
+    /// scenario's inertial pointing. `None`: `target_euler123_deg` in LVLH.
+    pub target_q_bi: Option<[f64; 4]>,
 }
 
 impl Default for ControlSpec {
@@ -380,6 +433,7 @@ impl Default for ControlSpec {
             omega_n_rad_s: 0.1,
             zeta: 1.5,
             momentum_management: false,
+            target_q_bi: None,
         }
     }
 }
@@ -412,15 +466,31 @@ pub struct Scenario {
     /// `[control]`.
     #[serde(default)]
     pub control: ControlSpec,
+    /// `[power]`: battery, solar panels and device loads (absent: no power model).
+    #[serde(default)]
+    pub power: Option<PowerParams>,
+    /// `[modes]`: the eight state machines of thesis ch. 11 fly the run (absent: the minimal
+    /// DETUMBLE ⇄ POINTING manager, starting in pointing).
+    #[serde(default)]
+    pub modes: Option<MachinesConfig>,
     /// `[[timeline]]`.
     #[serde(default)]
     pub timeline: Vec<TimelineEvent>,
+    /// `[montecarlo]`: a campaign's dispersions, metrics and requirements, read and checked by
+    /// `adcs-montecarlo`; a single run ignores it.
+    #[serde(default)]
+    pub montecarlo: Option<toml::Table>,
 }
 
-/// The scenario run by `adcs run` when none is given.
-pub const DEFAULT_SCENARIO: &str = include_str!("../../../scenarios/roll30.toml");
+/// The 30° roll of thesis figs 50–51 (`scenarios/roll30.toml`), embedded for tests and examples.
+pub const ROLL30_SCENARIO: &str = include_str!("../../../scenarios/roll30.toml");
 /// Its name, for messages.
-pub const DEFAULT_SCENARIO_NAME: &str = "scenarios/roll30.toml (embedded)";
+pub const ROLL30_SCENARIO_NAME: &str = "scenarios/roll30.toml (embedded)";
+/// The 36-hour autonomous mission of thesis ch. 12 (`scenarios/infante_mission.toml`), embedded:
+/// what `adcs run` flies when no scenario is given (the README's main command).
+pub const MISSION_SCENARIO: &str = include_str!("../../../scenarios/infante_mission.toml");
+/// Its name, for messages.
+pub const MISSION_SCENARIO_NAME: &str = "scenarios/infante_mission.toml (embedded)";
 
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
@@ -525,6 +595,35 @@ impl Scenario {
                 ));
             }
             last = t;
+            if let TimelineEvent::Gains {
+                omega_n_rad_s,
+                zeta,
+                ..
+            } = e
+            {
+                for (key, v) in [("omega_n_rad_s", omega_n_rad_s), ("zeta", zeta)] {
+                    if !(v.is_finite() && *v > 0.0) {
+                        return Err(bad(
+                            &format!("timeline[{i}].{key}"),
+                            format!("is {v}; expected a finite value > 0"),
+                        ));
+                    }
+                }
+            }
+            if let TimelineEvent::LowPower { battery_level, .. } = e {
+                if self.power.is_none() {
+                    return Err(bad(
+                        &format!("timeline[{i}]"),
+                        "a low_power event needs a [power] section".into(),
+                    ));
+                }
+                if !(0.0..=1.0).contains(battery_level) {
+                    return Err(bad(
+                        &format!("timeline[{i}].battery_level"),
+                        format!("is {battery_level}; expected a state of charge in [0, 1]"),
+                    ));
+                }
+            }
             let wheel_name = match e {
                 TimelineEvent::FailWheel { wheel, .. }
                 | TimelineEvent::RecoverWheel { wheel, .. }
@@ -542,6 +641,21 @@ impl Scenario {
                     ),
                 ));
             }
+        }
+        if let Some(q) = self.control.target_q_bi {
+            adcs_attitude::from_thesis(q).map_err(|e| {
+                bad(
+                    "control.target_q_bi",
+                    format!("{e}; expected a finite, non-zero [q1, q2, q3, q4] (scalar last)"),
+                )
+            })?;
+        }
+        if let Some(p) = &self.power {
+            p.validate().map_err(|e| bad(&e.field, e.message))?;
+        }
+        if let Some(m) = &self.modes {
+            adcs_fsw::modes::machines::Machines::new(m, &sim.start_utc)
+                .map_err(|e| bad("modes", e.to_string()))?;
         }
         self.plant_setup()
             .map(|_| ())
@@ -691,6 +805,7 @@ impl Scenario {
                 ..AlbedoParams::default()
             },
             eclipse: EclipseParams::default(),
+            power: self.power.clone(),
         })
     }
 }
@@ -701,14 +816,33 @@ mod tests {
 
     #[test]
     fn the_embedded_default_parses() {
-        let s = Scenario::parse(DEFAULT_SCENARIO_NAME, DEFAULT_SCENARIO).unwrap();
+        let s = Scenario::parse(ROLL30_SCENARIO_NAME, ROLL30_SCENARIO).unwrap();
         assert!(s.steps() > 0);
         assert!(adcs_plant::Plant::new(s.plant_setup().unwrap()).is_ok());
     }
 
     #[test]
+    fn the_embedded_mission_parses_with_its_thesis_figures() {
+        let s = Scenario::parse(MISSION_SCENARIO_NAME, MISSION_SCENARIO).unwrap();
+        // Thesis §12: 36 h from 2019-07-10 22:15 UTC, two passes, four timeline faults.
+        assert_eq!(s.steps(), 36 * 3600);
+        assert_eq!(s.simulation.start_utc, "2019-07-10T22:15:00Z");
+        assert_eq!(s.modes.as_ref().map(|m| m.sar.len()), Some(2));
+        assert_eq!(s.spacecraft.initial_rate_deg_s, [1.72, 2.29, 2.29]);
+        let at: Vec<f64> = s.timeline.iter().map(TimelineEvent::t_s).collect();
+        assert_eq!(
+            at,
+            [20.0 * 3600.0, 22.0 * 3600.0, 25.0 * 3600.0, 27.0 * 3600.0]
+        );
+        // A low-power level outside 0…1 is refused by name.
+        let text = MISSION_SCENARIO.replace("battery_level = 0.05", "battery_level = 1.5");
+        let e = Scenario::parse("m.toml", &text).unwrap_err().to_string();
+        assert!(e.contains("timeline[0].battery_level"), "{e}");
+    }
+
+    #[test]
     fn unknown_key_names_file_line_and_expected_fields() {
-        let text = DEFAULT_SCENARIO.replacen("[simulation]\n", "[simulation]\nspeed = 3\n", 1);
+        let text = ROLL30_SCENARIO.replacen("[simulation]\n", "[simulation]\nspeed = 3\n", 1);
         let e = Scenario::parse("s.toml", &text).unwrap_err().to_string();
         let line = text.lines().position(|l| l == "speed = 3").unwrap() + 1;
         assert!(
@@ -722,41 +856,52 @@ mod tests {
 
     #[test]
     fn wrong_type_and_bad_values_are_named() {
-        let text = DEFAULT_SCENARIO.replacen("seed = 1", "seed = \"one\"", 1);
+        let text = ROLL30_SCENARIO.replacen("seed = 1", "seed = \"one\"", 1);
         let e = Scenario::parse("s.toml", &text).unwrap_err().to_string();
         assert!(
             e.contains("s.toml: line") && e.contains("invalid type"),
             "{e}"
         );
-        let text = DEFAULT_SCENARIO.replacen("dt_s = 1.0", "dt_s = -1.0", 1);
+        let text = ROLL30_SCENARIO.replacen("dt_s = 1.0", "dt_s = -1.0", 1);
         let e = Scenario::parse("s.toml", &text).unwrap_err().to_string();
         assert!(e.starts_with("s.toml: simulation.dt_s: is -1"), "{e}");
     }
 
     #[test]
     fn sensors_can_be_overridden_or_removed() {
-        let base = Scenario::parse("s.toml", DEFAULT_SCENARIO).unwrap();
+        let base = Scenario::parse("s.toml", ROLL30_SCENARIO).unwrap();
         let suite = base.plant_setup().unwrap().sensors;
         assert_eq!(
             suite.star_tracker,
             Some(adcs_sensors::star_tracker::StarTrackerParams::ku_leuven())
         );
         let text = format!(
-            "{DEFAULT_SCENARIO}\n[devices.sensors]\nnot_fitted = [\"star_tracker\", \"mag_outer\"]\n"
+            "{ROLL30_SCENARIO}\n[devices.sensors]\nnot_fitted = [\"star_tracker\", \"mag_outer\"]\n"
         );
         let s = Scenario::parse("s.toml", &text).unwrap();
         let suite = s.plant_setup().unwrap().sensors;
         assert!(suite.star_tracker.is_none() && suite.mag_outer.is_none());
         assert!(suite.gyro_precise.is_some());
-        let text = format!("{DEFAULT_SCENARIO}\n[devices.sensors]\nnot_fitted = [\"sextant\"]\n");
+        let text = format!("{ROLL30_SCENARIO}\n[devices.sensors]\nnot_fitted = [\"sextant\"]\n");
         let e = Scenario::parse("s.toml", &text).unwrap_err().to_string();
         assert!(e.contains("unknown variant `sextant`"), "{e}");
     }
 
     #[test]
+    fn a_degenerate_inertial_target_is_named() {
+        let text = ROLL30_SCENARIO.replacen(
+            "[control]\n",
+            "[control]\ntarget_q_bi = [0.0, 0.0, 0.0, 0.0]\n",
+            1,
+        );
+        let e = Scenario::parse("s.toml", &text).unwrap_err().to_string();
+        assert!(e.starts_with("s.toml: control.target_q_bi: "), "{e}");
+    }
+
+    #[test]
     fn duplicate_wheel_names_are_refused() {
         let text = format!(
-            "{DEFAULT_SCENARIO}\n[[devices.wheels]]\nname = \"rw1\"\nid = 99\naxis = [1.0, 0.0, 0.0]\n"
+            "{ROLL30_SCENARIO}\n[[devices.wheels]]\nname = \"rw1\"\nid = 99\naxis = [1.0, 0.0, 0.0]\n"
         );
         let e = Scenario::parse("s.toml", &text).unwrap_err().to_string();
         assert!(e.contains("duplicate wheel name `rw1`"), "{e}");

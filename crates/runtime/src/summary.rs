@@ -71,6 +71,8 @@ pub struct Metrics {
     pub membership: Vec<MembershipRecord>,
     /// Main-mode transitions `(step, from, to)`.
     pub mode_transitions: Vec<(u64, u32, u32)>,
+    /// Mode-manager and power record of every step (the full mode manager only, else empty).
+    pub mission: Vec<crate::mission::MissionSample>,
 }
 
 /// Attitude relative to LVLH as 1-2-3 Euler angles (roll, pitch, yaw) \[rad\] (eq. 141), from the
@@ -126,6 +128,9 @@ impl Observer for Metrics {
             sensors_valid: m.sensors.valid,
             eclipse: t.eclipse,
         });
+        if let Some(x) = crate::mission::MissionSample::of(m.modes, m.sensors) {
+            self.mission.push(x);
+        }
         for c in m.membership {
             self.membership.push(MembershipRecord {
                 step: c.step,
@@ -189,6 +194,16 @@ impl Metrics {
         for (step, from, to) in &self.mode_transitions {
             out.push_str(&format!("T {step} {from} {to}\n"));
         }
+        for x in &self.mission {
+            let s = x.sub_states.map(|v| v.to_string()).join(" ");
+            out.push_str(&format!(
+                "X {} {s} {} {} {}\n",
+                x.flags,
+                x.fired,
+                f(x.battery_level),
+                x.status
+            ));
+        }
         out
     }
 
@@ -232,8 +247,25 @@ impl Metrics {
                     });
                 }
                 ["T", step, from, to] => m.mode_transitions.push((n(step)?, u(from)?, u(to)?)),
+                ["X", flags, rest @ ..] if rest.len() == 11 => {
+                    let mut sub_states = [0u32; 8];
+                    for (d, t) in sub_states.iter_mut().zip(rest) {
+                        *d = u(t)?;
+                    }
+                    m.mission.push(crate::mission::MissionSample {
+                        flags: u(flags)?,
+                        sub_states,
+                        fired: u(rest[8])?,
+                        battery_level: f(rest[9])?,
+                        status: u(rest[10])?,
+                    });
+                }
                 [""] => {}
-                _ => return Err(bad("`S` with 11 fields, `M` with 4 or `T` with 3")),
+                _ => {
+                    return Err(bad(
+                        "`S` with 11 fields, `M` with 4, `T` with 3 or `X` with 12",
+                    ));
+                }
             }
         }
         Ok(m)
@@ -292,6 +324,72 @@ pub struct Summary {
     pub pointing_error: Option<ErrorStats>,
     /// Estimation (knowledge) error statistics.
     pub estimation_error: Option<ErrorStats>,
+    /// The response to the scenario's last attitude command (absent without one).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub maneuver: Option<ManeuverStats>,
+    /// The mission figures of a run flown by the full mode manager (thesis ch. 11–12; absent
+    /// otherwise): [`crate::mission::mission_summary`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mission: Option<crate::mission::MissionSummary>,
+}
+
+/// Thesis §10.2, fig. 62: "the maneuver is considered complete when the control error is less
+/// than 0.25°" \[deg\].
+pub const MANEUVER_SETTLED_DEG: f64 = 0.25;
+
+/// The response to one attitude step (figs 50–55, 62).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ManeuverStats {
+    /// Time of the command \[s\].
+    pub command_t_s: f64,
+    /// Time from the command until the pointing error falls below [`MANEUVER_SETTLED_DEG`] for
+    /// good \[s\] (`None`: not settled by the end of the run).
+    pub settle_time_s: Option<f64>,
+    /// Per LVLH 1-2-3 angle: how far it went past the commanded value, in the direction of the
+    /// step (for an axis not stepped: the largest excursion either way) \[deg\].
+    pub overshoot_deg: [f64; 3],
+}
+
+/// [`ManeuverStats`] of the samples for a step from `from_deg` to `to_deg` (LVLH 1-2-3) at
+/// `command_t_s`; `None` when no sample follows the command.
+pub fn maneuver_stats(
+    samples: &[Sample],
+    command_t_s: f64,
+    from_deg: [f64; 3],
+    to_deg: [f64; 3],
+) -> Option<ManeuverStats> {
+    let after: Vec<&Sample> = samples.iter().filter(|s| s.t_s >= command_t_s).collect();
+    if after.is_empty() {
+        return None;
+    }
+    let mut overshoot_deg = [0.0_f64; 3];
+    for (i, o) in overshoot_deg.iter_mut().enumerate() {
+        let dir = to_deg[i] - from_deg[i];
+        for s in &after {
+            // Wrapped to ±180° so a step near the Euler branch cut is measured the short way.
+            let e = (s.euler123_lvlh_deg[i] - to_deg[i] + 540.0).rem_euclid(360.0) - 180.0;
+            let past = if dir == 0.0 {
+                e.abs()
+            } else {
+                e * dir.signum()
+            };
+            *o = o.max(past);
+        }
+    }
+    let settled_from = after.iter().rposition(|s| {
+        s.pointing_error_deg
+            .is_none_or(|e| e >= MANEUVER_SETTLED_DEG)
+    });
+    let settle_time_s = match settled_from {
+        None => Some(0.0),
+        Some(i) if i + 1 < after.len() => Some(after[i + 1].t_s - command_t_s),
+        Some(_) => None,
+    };
+    Some(ManeuverStats {
+        command_t_s,
+        settle_time_s,
+        overshoot_deg,
+    })
 }
 
 #[cfg(test)]

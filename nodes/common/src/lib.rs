@@ -440,11 +440,11 @@ pub fn wait_unsubscribed<T: BusMessage + ZeroCopySend>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use adcs_runtime::DEFAULT_SCENARIO;
+    use adcs_runtime::ROLL30_SCENARIO;
 
     #[test]
     fn every_published_service_expects_its_consumers() {
-        let s = Scenario::parse("roll30", DEFAULT_SCENARIO).unwrap();
+        let s = Scenario::parse("roll30", ROLL30_SCENARIO).unwrap();
         // Four wheels: attitude goes to modes, mtq, recorder and the four wheels.
         assert_eq!(expected_subscribers(Service::Attitude, &s), 7);
         assert_eq!(expected_subscribers(Service::Truth, &s), 1);

@@ -33,7 +33,7 @@ pub fn main() -> ExitCode {
 /// Bus, node or scenario failures.
 pub fn run(args: &Args) -> Result<(), NodeError> {
     let (run, scenario) = common::open(&args.node)?;
-    let mut role = ModesRole::new()?;
+    let mut role = ModesRole::for_scenario(&scenario)?;
     let node = BusNode::new(&run, MODES)?;
     let mut attitude = node.subscriber::<AttitudeBus>(Service::Attitude, None)?;
     let mut sensors = node.subscriber::<SensorFrame>(Service::Sensors, None)?;

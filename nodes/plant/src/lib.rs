@@ -13,8 +13,8 @@
 
 use adcs_bus::{BusNode, Publisher, Subscriber};
 use adcs_messages::{
-    AnnounceAction, DipoleCommand, Membership, SensorFrame, Service, Truth, WheelAnnounce,
-    WheelCommand, WheelTelemetry,
+    AnnounceAction, DipoleCommand, Membership, ModeState, SensorFrame, Service, Truth,
+    WheelAnnounce, WheelCommand, WheelTelemetry,
 };
 use adcs_node_common::{
     self as common, NodeArgs, NodeError, PLANT, STARTUP_POLICY, STEP_POLICY, barrier,
@@ -80,6 +80,13 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     let node = BusNode::new(&run, PLANT)?;
     // Subscribers first, then publishers, then the barriers (see adcs_node_common).
     let mut dipole = node.subscriber::<DipoleCommand>(Service::Dipole, None)?;
+    // The full mode manager's device requests (thesis ch. 11); a run without `[modes]` does not
+    // wait for them.
+    let mut modes = if scenario.modes.is_some() {
+        Some(node.subscriber::<ModeState>(Service::Modes, None)?)
+    } else {
+        None
+    };
     let mut announce = node.subscriber::<WheelAnnounce>(Service::WheelAnnounce, None)?;
     let mut commands: BTreeMap<u32, Subscriber<'_, WheelCommand>> = BTreeMap::new();
     for id in role.live_wheels() {
@@ -180,6 +187,10 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
         }
         for id in &lost {
             commands.remove(id);
+        }
+        if let Some(sub) = &mut modes {
+            let m = sub.wait_for_step(k, &STEP_POLICY)?;
+            role.apply_modes(&m)?;
         }
         role.advance(&cmds, &d)?;
         if let Some(factor) = args.speed {

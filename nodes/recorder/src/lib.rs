@@ -8,7 +8,7 @@
 //! chain and may lag up to the services' buffer (64 steps) before it throttles the chain. A wheel
 //! node whose process died is dropped (see "Dead wheels" in `adcs_node_common`).
 
-use adcs_bus::{BusNode, Subscriber};
+use adcs_bus::{BusError, BusNode, Subscriber};
 use adcs_messages::{
     AttitudeBus, DipoleCommand, Membership, MembershipChange, ModeState, SensorFrame, Service,
     Truth, WheelCommand, WheelStatus, WheelTelemetry,
@@ -54,10 +54,30 @@ pub fn main() -> ExitCode {
 /// Bus, scenario or file failures.
 pub fn run(args: &Args) -> Result<(), NodeError> {
     let (run, scenario) = common::open(&args.node)?;
-    let mut recorder =
-        Recorder::create_for_run(&args.mcap, &scenario, &args.label).map_err(NodeError::Output)?;
+    // The scenario text again (`open` parsed it): recorded so `adcs replay` can rebuild the nodes.
+    let text = std::fs::read_to_string(&args.node.scenario)
+        .map_err(|e| NodeError::Scenario(format!("{}: {e}", args.node.scenario.display())))?;
+    let mut recorder = Recorder::create_for_run(&args.mcap, &scenario, &args.label, &text)
+        .map_err(NodeError::Output)?;
     let mut metrics = Metrics::default();
-    let result = record(&run, &scenario, &mut metrics, &mut recorder);
+    let mut result = record(&run, &scenario, &mut metrics, &mut recorder);
+    // A node that vanished ends the run: the recording says which, at the step it waited for,
+    // when the bus names it; a Ctrl-C (Terminated) is an orderly stop of every node.
+    match &result {
+        Ok(()) | Err(NodeError::Bus(BusError::Terminated)) => {}
+        Err(NodeError::Bus(BusError::PeerLost {
+            step, dead_nodes, ..
+        })) if !dead_nodes.is_empty() => {
+            for node in dead_nodes {
+                if let Err(e) = recorder.node_lost(*step, node) {
+                    result = Err(NodeError::Output(format!("{}: {e}", args.mcap.display())));
+                    break;
+                }
+            }
+            recorder.abandon_node_log();
+        }
+        Err(_) => recorder.abandon_node_log(),
+    }
     let finished = recorder
         .finish()
         .map_err(|e| NodeError::Output(format!("{}: {e}", args.mcap.display())));

@@ -37,7 +37,9 @@ fn config(axis_b: [f64; 3], max_torque_nm: f64) -> WheelConfig {
         max_torque_nm,
         max_momentum_nms: 83.9e-3,
         distribution: DistributionLaw::Dot,
+        design_assembly: Vec::new(),
         momentum_management: MomentumManagementConfig::default(),
+        blind_max_rate_rad_s: BLIND_MAX_RATE_RAD_S,
     }
 }
 
@@ -317,12 +319,17 @@ fn four_nodes_deliver_distorted_or_exact_torque() {
         .enumerate()
         .map(|(i, a)| (10 + i as u32, *a))
         .collect();
-    for law in [DistributionLaw::Dot, DistributionLaw::Registry] {
+    for law in [
+        DistributionLaw::Dot,
+        DistributionLaw::Registry,
+        DistributionLaw::PseudoInverse,
+    ] {
         let mut delivered = Vector3::zeros();
         for (id, axis) in &registry {
             let mut cfg = config(*axis, 1.0);
             cfg.id = *id;
             cfg.distribution = law;
+            cfg.design_assembly = registry.clone();
             let mut node = WheelNode::new(&cfg).unwrap();
             let out = node.step(
                 1,
@@ -338,7 +345,8 @@ fn four_nodes_deliver_distorted_or_exact_torque() {
         }
         let expected = match law {
             DistributionLaw::Dot => Vector3::new(1.5 * l.x, 1.5 * l.y, l.z),
-            DistributionLaw::Registry => l,
+            DistributionLaw::Registry | DistributionLaw::PseudoInverse => l,
+            DistributionLaw::Blind => unreachable!(),
         };
         assert!(
             (delivered - expected).norm() <= HAND_REL_TOL * l.norm(),
@@ -418,4 +426,89 @@ fn config_parses_from_toml_and_rejects_bad_values() {
     let mut bad = cfg;
     bad.name = "a-name-much-longer-than-24-bytes".into();
     assert!(matches!(WheelNode::new(&bad), Err(FswError::Name { .. })));
+}
+
+#[test]
+fn pseudo_inverse_refuses_a_design_assembly_without_the_own_wheel() {
+    let mut cfg = config(pyramid30()[0], 1.0);
+    cfg.distribution = DistributionLaw::PseudoInverse;
+    cfg.design_assembly = vec![(20, [1.0, 0.0, 0.0]), (21, [0.0, 1.0, 0.0])];
+    let err = WheelNode::new(&cfg).unwrap_err().to_string();
+    assert!(err.contains("wheel.design_assembly"), "{err}");
+}
+
+/// Four blind nodes on an isotropic rigid body (`J = 5 I`, so `ω × Jω = 0` and the body obeys
+/// `J Δω = −D u Δt` exactly) under commands that excite every direction: each row converges to
+/// its row of `Dᵀ(DDᵀ)⁻¹`, written out by hand for the 30° pyramid (`𝔻 = diag(1.5, 1.5, 1)`,
+/// so `r_l = (w_x/1.5, w_y/1.5, w_z)`), and the delivered torque to the command.
+#[test]
+fn blind_nodes_adapt_to_the_pseudo_inverse_rows_without_knowing_each_other() {
+    const J_ISO_KG_M2: f64 = 5.0;
+    const STEPS: u64 = 3000;
+    // Contraction (1 − μλ/3) per step with μ = 0.02, λ ∈ [1, 1.5]: after 3000 steps ~1e-8.
+    const ROW_TOL: f64 = 1e-4;
+    let axes = pyramid30();
+    let mut nodes: Vec<WheelNode> = axes
+        .iter()
+        .enumerate()
+        .map(|(i, a)| {
+            let mut cfg = config(*a, 1.0);
+            cfg.id = 10 + i as u32;
+            cfg.distribution = DistributionLaw::Blind;
+            // No wheel momentum in this plant, so no gyroscopic term to gate against.
+            cfg.blind_max_rate_rad_s = 1e3;
+            WheelNode::new(&cfg).unwrap()
+        })
+        .collect();
+    let mut omega = Vector3::zeros();
+    let q_des = [0.0, 0.0, 0.0, 1.0];
+    let mut last_err = f64::NAN;
+    for k in 1..=STEPS {
+        let kf = k as f64;
+        let axis = [(kf * 1.3).sin(), (kf * 0.7).cos(), (kf * 2.9).sin()];
+        let mut b = bus();
+        b.step = k;
+        b.t_ns = k as i64 * 1_000_000_000;
+        b.q_desired_bi = q_des;
+        b.q_est_bi = axis_angle(axis, 0.05);
+        b.omega_est_b_rad_s = arr3(&omega);
+        b.omega_ref_b_rad_s = [0.0; 3];
+        b.inertia_est_kg_m2 = [
+            J_ISO_KG_M2,
+            0.0,
+            0.0,
+            0.0,
+            J_ISO_KG_M2,
+            0.0,
+            0.0,
+            0.0,
+            J_ISO_KG_M2,
+        ];
+        let mut delivered = Vector3::zeros();
+        let mut l = Vector3::zeros();
+        for (node, a) in nodes.iter_mut().zip(&axes) {
+            let out = node.step(
+                k,
+                &WheelInputs {
+                    attitude: Some(&b),
+                    telemetry: None,
+                    modes: None,
+                    registry: None,
+                },
+            );
+            assert_eq!(out.report.distribution_used, DistributionLaw::Blind);
+            assert!(!out.report.torque_saturated);
+            delivered += vec3(a) * out.command.torque_cmd_nm;
+            l = out.report.control_torque_nm;
+        }
+        last_err = (delivered - l).norm() / l.norm();
+        // The body feels −D u.
+        omega -= delivered / J_ISO_KG_M2;
+    }
+    assert!(last_err < ROW_TOL, "relative torque error {last_err}");
+    for (node, a) in nodes.iter().zip(&axes) {
+        let expected = Vector3::new(a[0] / 1.5, a[1] / 1.5, a[2]);
+        let row = node.blind_row().unwrap();
+        assert!((row - expected).norm() < ROW_TOL, "{row} vs {expected}");
+    }
 }
