@@ -38,6 +38,14 @@ fn the_36_hour_mission_flies_autonomously() {
     let out = common::adcs(&args);
     let what = describe(&args, &out);
     assert!(out.status.success(), "{what}");
+    // The terminal summary of the README's main command reports the scans.
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    for utc in ["2019-07-11T12:49:50Z", "2019-07-12T06:15:00Z"] {
+        assert!(
+            stdout.contains(&format!("SAR scan {utc}: performed")),
+            "{what}"
+        );
+    }
     let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json");
     let s: serde_json::Value = serde_json::from_str(&text).expect("JSON");
     assert_eq!(s["completed"], true, "{what}");
@@ -158,5 +166,42 @@ fn a_one_hour_variant_scans_over_portugal_and_reports_the_failures() {
         "{}",
         serde_json::to_string_pretty(&m["failures"]).unwrap_or_default()
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_one_hour_variant_over_ipc_is_bit_identical_to_inproc() {
+    // Every node its own process (the eight mode machines in adcs-modes, the plant waiting for
+    // their commands) against the in-process engine: the scan, both failures and every
+    // transition must come out byte for byte the same.
+    let dir = out_dir("mission-1h-ipc");
+    std::fs::create_dir_all(&dir).expect("out dir");
+    let file = dir.join("infante_mission_1h.toml");
+    std::fs::write(&file, one_hour_variant()).expect("variant");
+    let f = file.to_string_lossy().to_string();
+    let mut outs = Vec::new();
+    for transport in ["inproc", "ipc"] {
+        let out_path = dir.join(transport);
+        let d = out_path.to_string_lossy().to_string();
+        let args = [
+            "run",
+            f.as_str(),
+            "--out",
+            d.as_str(),
+            "--transport",
+            transport,
+        ];
+        let out = common::adcs(&args);
+        assert!(out.status.success(), "{}", describe(&args, &out));
+        outs.push(out_path);
+    }
+    for name in ["run.mcap", "timeseries.csv"] {
+        let a = std::fs::read(outs[0].join(name)).expect("inproc file");
+        let b = std::fs::read(outs[1].join(name)).expect("ipc file");
+        assert!(
+            !a.is_empty() && a == b,
+            "{name} differs between inproc and ipc"
+        );
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -352,6 +352,11 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             ),
         )?;
     }
+    if let Some(mission) = &summary.mission {
+        for text in mission_lines(mission) {
+            line(&mut stdout, text)?;
+        }
+    }
     for m in &summary.membership {
         line(
             &mut stdout,
@@ -1339,6 +1344,53 @@ fn last_attitude_step(scenario: &Scenario) -> Option<(f64, [f64; 3], [f64; 3])> 
         }
     }
     last
+}
+
+/// The mission figures of `summary.json` (thesis ch. 12) as lines for the terminal.
+fn mission_lines(m: &adcs_runtime::mission::MissionSummary) -> Vec<String> {
+    let hours = |t: Option<f64>| t.map_or("never".to_string(), |t| format!("{:.2} h", t / 3600.0));
+    let deg = |d: Option<f64>| d.map_or("-".to_string(), |d| format!("{d:.3}°"));
+    let mut out = vec![format!(
+        "mission: detumbled at {} (thesis: about 8 h); panels deployed at {}, outer magnetometer at {}; regulating {:.1} % of the time",
+        hours(m.detumbled_t_s),
+        hours(m.panels_deployed_t_s),
+        hours(m.outer_mag_deployed_t_s),
+        m.regulation_fraction * 100.0
+    )];
+    for scan in &m.scans {
+        out.push(if scan.performed {
+            format!(
+                "SAR scan {}: performed, max pointing error {} (requirement 0.25°), max knowledge error {}, mean roll {}",
+                scan.utc,
+                deg(scan.max_pointing_error_deg),
+                deg(scan.max_estimation_error_deg),
+                deg(scan.mean_roll_deg)
+            )
+        } else {
+            format!("SAR scan {}: NOT performed", scan.utc)
+        });
+    }
+    for lp in &m.low_power {
+        out.push(format!(
+            "low power at {}: battery recovered at {}, max pointing error {}",
+            hours(Some(lp.t_s)),
+            hours(lp.recovered_t_s),
+            deg(lp.max_pointing_error_deg)
+        ));
+    }
+    for f in &m.failures {
+        out.push(format!(
+            "{} failed at {}: max pointing error {} (before: {}; thesis: about 5–15°)",
+            f.what,
+            hours(Some(f.t_s)),
+            deg(f.max_pointing_error_deg),
+            deg(f.pointing_error_before_deg)
+        ));
+    }
+    if let (Some(min), Some(last)) = (m.min_battery_level, m.final_battery_level) {
+        out.push(format!("battery: lowest {min:.4}, final {last:.3}"));
+    }
+    out
 }
 
 #[cfg(test)]
