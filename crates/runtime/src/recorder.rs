@@ -229,6 +229,21 @@ impl Recorder {
         t_ns: i64,
         msg: &Value,
     ) -> Result<(), String> {
+        let data = serde_json::to_vec(msg).map_err(|e| e.to_string())?;
+        self.write_encoded(topic, schema_name, schema, BTreeMap::new, t_ns, &data)
+    }
+
+    /// Writes encoded JSON `data` on `topic`, registering the schema `schema_name` and the
+    /// channel (with `channel_meta`) on first use. Every channel of the file goes through here.
+    fn write_encoded(
+        &mut self,
+        topic: &str,
+        schema_name: &'static str,
+        schema: impl FnOnce() -> Value,
+        channel_meta: impl FnOnce() -> BTreeMap<String, String>,
+        t_ns: i64,
+        data: &[u8],
+    ) -> Result<(), String> {
         let schema_id = match self.schemas.get(schema_name) {
             Some(id) => *id,
             None => {
@@ -248,14 +263,13 @@ impl Recorder {
             None => {
                 let id = self
                     .writer
-                    .add_channel(schema_id, topic, "json", &BTreeMap::new())
+                    .add_channel(schema_id, topic, "json", &channel_meta())
                     .map_err(|e| e.to_string())?;
                 self.channels.insert(topic.to_string(), (id, 0));
                 (id, 0)
             }
         };
         let time = self.start_unix_ns.saturating_add_signed(t_ns);
-        let data = serde_json::to_vec(msg).map_err(|e| e.to_string())?;
         self.writer
             .write_to_known_channel(
                 &mcap::records::MessageHeader {
@@ -264,7 +278,7 @@ impl Recorder {
                     log_time: time,
                     publish_time: time,
                 },
-                &data,
+                data,
             )
             .map_err(|e| e.to_string())
     }
@@ -353,47 +367,19 @@ impl Recorder {
         t_ns: i64,
         msg: &T,
     ) -> Result<(), String> {
-        let schema_id = match self.schemas.get(T::TYPE_NAME) {
-            Some(id) => *id,
-            None => {
-                let schema = schema_of::<T>(T::TYPE_NAME);
-                let id = self
-                    .writer
-                    .add_schema(T::TYPE_NAME, "jsonschema", schema.to_string().as_bytes())
-                    .map_err(|e| e.to_string())?;
-                self.schemas.insert(T::TYPE_NAME, id);
-                id
-            }
-        };
-        let (channel_id, sequence) = match self.channels.get_mut(topic) {
-            Some((id, seq)) => {
-                *seq += 1;
-                (*id, *seq)
-            }
-            None => {
+        let data = serde_json::to_vec(msg).map_err(|e| e.to_string())?;
+        self.write_encoded(
+            topic,
+            T::TYPE_NAME,
+            || schema_of::<T>(T::TYPE_NAME),
+            || {
                 let mut meta = BTreeMap::new();
                 meta.insert("layout_hash".into(), format!("{:016x}", T::LAYOUT_HASH));
-                let id = self
-                    .writer
-                    .add_channel(schema_id, topic, "json", &meta)
-                    .map_err(|e| e.to_string())?;
-                self.channels.insert(topic.to_string(), (id, 0));
-                (id, 0)
-            }
-        };
-        let time = self.start_unix_ns.saturating_add_signed(t_ns);
-        let data = serde_json::to_vec(msg).map_err(|e| e.to_string())?;
-        self.writer
-            .write_to_known_channel(
-                &mcap::records::MessageHeader {
-                    channel_id,
-                    sequence,
-                    log_time: time,
-                    publish_time: time,
-                },
-                &data,
-            )
-            .map_err(|e| e.to_string())
+                meta
+            },
+            t_ns,
+            &data,
+        )
     }
 
     /// Writes the summary index and closes the file.
