@@ -25,32 +25,9 @@
 
 use serde::Deserialize;
 
-/// A campaign specification could not be used.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum SpecError {
-    /// The TOML does not parse into a specification.
-    #[error("{file}: line {line}, column {column}: {message}")]
-    Parse {
-        /// File name.
-        file: String,
-        /// One-based line.
-        line: usize,
-        /// One-based column.
-        column: usize,
-        /// What was wrong and what was expected.
-        message: String,
-    },
-    /// A value parses but is not acceptable.
-    #[error("{file}: {field}: {message}")]
-    Invalid {
-        /// File name.
-        file: String,
-        /// Dotted key path.
-        field: String,
-        /// What was wrong and what was expected.
-        message: String,
-    },
-}
+/// A campaign specification could not be used: the same error (file, line and column, or
+/// field) as a scenario's.
+pub use adcs_runtime::ScenarioError as SpecError;
 
 /// How a sample combines with the scenario's nominal value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
@@ -181,24 +158,8 @@ struct ScenarioSection {
     montecarlo: Option<CampaignSpec>,
 }
 
-fn line_column(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
-    let line = before.matches('\n').count() + 1;
-    let column = before
-        .rfind('\n')
-        .map_or(before.len(), |i| before.len() - i - 1)
-        + 1;
-    (line, column)
-}
-
 fn parse_error(file: &str, text: &str, e: &toml::de::Error) -> SpecError {
-    let (line, column) = e.span().map_or((0, 0), |s| line_column(text, s.start));
-    SpecError::Parse {
-        file: file.into(),
-        line,
-        column,
-        message: e.message().trim().to_string(),
-    }
+    SpecError::from_toml(file, text, e)
 }
 
 impl CampaignSpec {

@@ -492,6 +492,20 @@ pub const MISSION_SCENARIO: &str = include_str!("../../../scenarios/infante_miss
 /// Its name, for messages.
 pub const MISSION_SCENARIO_NAME: &str = "scenarios/infante_mission.toml (embedded)";
 
+impl ScenarioError {
+    /// A TOML parse error of `text` (the contents of `file`) with its line and column: the one
+    /// way every TOML input of the project (scenarios, campaign files) reports a parse error.
+    pub fn from_toml(file: &str, text: &str, e: &toml::de::Error) -> Self {
+        let (line, column) = e.span().map_or((0, 0), |s| line_column(text, s.start));
+        ScenarioError::Parse {
+            file: file.into(),
+            line,
+            column,
+            message: e.message().trim().to_string(),
+        }
+    }
+}
+
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
     let line = before.matches('\n').count() + 1;
@@ -508,15 +522,8 @@ impl Scenario {
     /// # Errors
     /// A [`ScenarioError`] naming the file, line, field and what was expected.
     pub fn parse(file: &str, text: &str) -> Result<Self, ScenarioError> {
-        let scenario: Scenario = toml::from_str(text).map_err(|e| {
-            let (line, column) = e.span().map_or((0, 0), |s| line_column(text, s.start));
-            ScenarioError::Parse {
-                file: file.into(),
-                line,
-                column,
-                message: e.message().trim().to_string(),
-            }
-        })?;
+        let scenario: Scenario =
+            toml::from_str(text).map_err(|e| ScenarioError::from_toml(file, text, &e))?;
         scenario.validate(file)?;
         Ok(scenario)
     }
