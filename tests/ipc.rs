@@ -148,6 +148,64 @@ fn wheels_leave_join_and_fail_across_processes_as_in_process() {
     same_files(&a, &b, "inproc vs ipc, wheel_swap shortened to 1300 s");
 }
 
+/// The `registry` law (each wheel applies its own row of the minimum-norm pseudo-inverse of the
+/// wheels present, read from their status) through the scripted swap of `wheel_swap.toml`:
+/// a wheel leaves, one joins on a new axis, one seizes. Over ipc each wheel process reads the
+/// others' status from shared memory; the run must be bit-identical to the in-process one, and
+/// differ from the dot-law run (the law is in effect, not silently the dot fallback).
+#[test]
+fn the_registry_law_across_processes_is_bit_identical_to_inproc_through_a_swap() {
+    let dir = out_dir("registry");
+    let dot = shortened("wheel_swap.toml", 1000.0, &dir);
+    let text = std::fs::read_to_string(&dot).unwrap();
+    let mut registry = String::new();
+    for line in text.lines() {
+        registry.push_str(line);
+        registry.push('\n');
+        // Every scenario wheel block: `id = N` follows `name = ...`.
+        if line.starts_with("id = ") {
+            registry.push_str("distribution = \"registry\"\n");
+        }
+    }
+    let joined = "axis = [0.0, 0.0, 1.0] }";
+    assert!(registry.contains(joined));
+    let registry = registry.replace(
+        joined,
+        "axis = [0.0, 0.0, 1.0], distribution = \"registry\" }",
+    );
+    assert_eq!(registry.matches("distribution = \"registry\"").count(), 5);
+    let scenario = dir.join("wheel_swap_registry.toml");
+    std::fs::write(&scenario, registry).unwrap();
+    let scenario = scenario.to_string_lossy().to_string();
+    let (a, b, c) = (dir.join("inproc"), dir.join("ipc"), dir.join("dot"));
+    let (a_s, b_s, c_s) = (
+        a.to_string_lossy(),
+        b.to_string_lossy(),
+        c.to_string_lossy(),
+    );
+    run(&["run", &scenario, "--out", &a_s]);
+    run(&["run", &scenario, "--out", &b_s, "--transport", "ipc"]);
+    run(&["run", &dot, "--out", &c_s]);
+    same_files(
+        &a,
+        &b,
+        "inproc vs ipc, registry law through wheel_swap shortened to 1000 s",
+    );
+    // The attitude history differs from the dot law's before the swap (4-wheel pyramid: the
+    // registry law removes the diag(1.5, 1.5, 1) distortion) and after it.
+    let rows = |d: &Path| -> Vec<String> {
+        std::fs::read_to_string(d.join("timeseries.csv"))
+            .unwrap()
+            .lines()
+            .map(str::to_string)
+            .collect()
+    };
+    let (reg, dot) = (rows(&a), rows(&c));
+    assert_eq!(reg.len(), dot.len());
+    assert_ne!(reg[1..400], dot[1..400]);
+    assert_ne!(reg[800..], dot[800..]);
+}
+
 #[test]
 fn two_ipc_runs_at_once_do_not_collide() {
     let dir = out_dir("parallel");
@@ -257,7 +315,9 @@ fn recorded_steps(mcap_path: &Path, topic: &str) -> Vec<u64> {
         .map(|m| m.unwrap())
         .filter(|m| m.channel.topic == topic)
         .map(|m| {
-            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            let v = adcs_runtime::replay::message_value(&m.channel, &m.data)
+                .unwrap()
+                .unwrap();
             v["step"].as_u64().unwrap()
         })
         .collect()
@@ -271,7 +331,9 @@ fn recorded_values(mcap_path: &Path, topic: &str, field: &str) -> Vec<f64> {
         .map(|m| m.unwrap())
         .filter(|m| m.channel.topic == topic)
         .map(|m| {
-            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            let v = adcs_runtime::replay::message_value(&m.channel, &m.data)
+                .unwrap()
+                .unwrap();
             v[field].as_f64().unwrap()
         })
         .collect()

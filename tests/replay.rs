@@ -235,9 +235,11 @@ fn fixtures_regen_refuses_to_overwrite_without_force() {
 fn a_killed_recorder_leaves_a_file_readable_to_its_last_chunk() {
     let dir = out_dir("killed");
     std::fs::create_dir_all(&dir).unwrap();
+    // A day-long run records at 0.1 Hz by default: ask for every step, which replay needs.
     let text = std::fs::read_to_string(fixture("roll30.toml"))
         .unwrap()
-        .replacen("duration_s = 400.0", "duration_s = 86400.0", 1);
+        .replacen("duration_s = 400.0", "duration_s = 86400.0", 1)
+        + "\n[recording]\nbus_period_s = 1.0\n";
     let scenario = dir.join("long.toml");
     std::fs::write(&scenario, text).unwrap();
     let out = dir.join("run");
@@ -253,8 +255,8 @@ fn a_killed_recorder_leaves_a_file_readable_to_its_last_chunk() {
         .spawn()
         .unwrap();
     let mcap = out.join("run.mcap");
-    // Two complete chunks (1 MiB uncompressed each, about a quarter of that on disk).
-    let enough = 2 * 200 * 1024;
+    // Two complete chunks (1 MiB uncompressed each, about 40 % of that on disk).
+    let enough = 2 * 400 * 1024;
     let start = Instant::now();
     while std::fs::metadata(&mcap).map_or(0, |m| m.len()) < enough {
         assert!(

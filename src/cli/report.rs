@@ -89,7 +89,8 @@ fn read(path: &Path) -> Result<Record, Failure> {
     for message in stream {
         // A recording cut short ends with an incomplete chunk: keep what was complete.
         let Ok(message) = message else { break };
-        let Ok(v) = serde_json::from_slice::<Value>(&message.data) else {
+        let Ok(Some(v)) = adcs_runtime::replay::message_value(&message.channel, &message.data)
+        else {
             continue;
         };
         let step = v.get("step").and_then(Value::as_u64).unwrap_or(0);

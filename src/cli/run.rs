@@ -647,9 +647,9 @@ mod ipc {
         // Every child is reaped by now; remove what the run left in /dev/shm and its root.
         let cleanup = adcs_bus::cleanup_stale_run(&run);
         let _ = std::fs::remove_file(&scenario_path);
-        let metrics = std::fs::read_to_string(&metrics_path)
+        let metrics = std::fs::File::open(&metrics_path)
             .ok()
-            .map(|t| Metrics::from_exact_text(&t));
+            .map(|f| Metrics::read_exact(std::io::BufReader::new(f)));
         let _ = std::fs::remove_file(&metrics_path);
         let (wall_s, mut error) = result?;
         let metrics = match metrics {

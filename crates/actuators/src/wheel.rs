@@ -24,6 +24,26 @@
 //!   into the limit). A speed governor limits the commanded net torque to
 //!   `J(±ω_max − ω)/Δt`, so one call of length `Δt` cannot carry the rotor past `±ω_max`.
 //!
+//! # Closed form of the loop between limits (speed; not a change of model)
+//! While the voltage window does not clamp, one tick is an affine map of the loop state
+//! `x = (∫K_i e, L_meas, e_prev)`. With `v = U − K_e ω` and `g = K_m/R`:
+//! `x⁺ = A x + b`, `A = [[1, −K_i T, 0], [g, −g(K_p + K_d/T), −g K_d/T], [0, −1, 0]]`,
+//! `v = v₀ + cᵀx`, `c = (1, −(K_p + K_d/T), −K_d/T)`. With `K_i > 0` its fixed point is
+//! `x* = (v* − w, L_cmd, 0)`, `v* = (L_cmd + friction)/g` (`w` the feed-forward part of `v`), so
+//! `x_k = x* + Aᵏd`, `d = x₀ − x*`, and the `n` ticks of a call sum to
+//! `Σv = n v* + σₙ·d`, `Σv² = n v*² + 2v* σₙ·d + dᵀWₙd`, `x_n = x* + Aⁿd`, with
+//! `σₙ = Σ_{k<n} cᵀAᵏ` and `Wₙ = Σ_{k<n} (cᵀAᵏ)ᵀ(cᵀAᵏ)` tabulated once per tick length until
+//! `‖Aᵏ‖∞ ≤ 1e-20` (159 ticks with our gains; beyond, the dropped terms are below 1e-20 of the
+//! kept ones). The torque, current, voltage and power of every tick are affine or quadratic in
+//! `v`, so their means follow. The form is used only when no tick can clamp:
+//! `|v_k − v*| ≤ Σ_j max_k |(cᵀAᵏ)_j| |d_j|` keeps `U` inside the window with a margin of 1e-9 of
+//! the voltages involved; otherwise the call ticks (and tries the form again before every tick).
+//! It is exact in real arithmetic: the difference from ticking is rounding, ≤ 1e-12 of the
+//! torques involved (test `the_closed_form_matches_the_tick_by_tick_loop`, which saturates the
+//! voltage, current and speed limits). A 1 s call (1000 ticks) costs ≈ 440 instructions, about
+//! seven ticks. A tick that leaves the state bit-for-bit unchanged (held in a limit with the
+//! integrator frozen) ends a ticking call exactly: every later tick would repeat it.
+//!
 //! # Table 7 and eq. 96–97
 //! | | |
 //! |---|---|
@@ -237,6 +257,162 @@ pub struct WheelDriverState {
 /// (far below any physical effect: 1e-14 of 1 mN m is 1e-17 N m).
 const SETTLED_REL: f64 = 1e-14;
 
+/// The closed form's tables stop at the first `k` with `‖Aᵏ‖∞` below this: every term dropped
+/// beyond is smaller than this times the sum of the kept ones.
+const CF_DECAYED: f64 = 1e-20;
+/// At most this many ticks are tabulated; a loop that has not decayed by then (gains near
+/// instability) is always ticked.
+const CF_MAX_TICKS: usize = 20_000;
+/// A tick whose voltage may come within this fraction of the voltages involved of a limit
+/// counts as possibly clamped (rounding of the tick loop is ≈ 1e-16 of them).
+const CF_MARGIN_REL: f64 = 1e-9;
+
+type Mat3 = [[f64; 3]; 3];
+
+/// `σₙ`, `Wₙ` and `Aⁿ` of the module header for one `n`.
+#[derive(Debug, Clone, Copy)]
+struct CfEntry {
+    sigma: [f64; 3],
+    w: Mat3,
+    a_pow: Mat3,
+}
+
+/// The tabulated closed form of the unclamped loop for one tick length.
+#[derive(Debug, Clone)]
+struct ClosedForm {
+    /// `max_k |(cᵀAᵏ)_j|`: how far a unit of `d_j` can move `v` over any tick.
+    reach: [f64; 3],
+    /// Entries `n = 0..=K`; calls longer than `K` ticks use entry `K`.
+    table: Vec<CfEntry>,
+}
+
+impl ClosedForm {
+    /// The tables for tick length `h_s`, or `None` without an integrator (`K_i = 0`: no unique
+    /// fixed point) or when the loop does not decay within `CF_MAX_TICKS`.
+    fn build(p: &WheelParams, gains: &TorqueLoopParams, h_s: f64) -> Option<Self> {
+        let ki_t = gains.ki_v_per_nm_s * h_s;
+        if !(ki_t > 0.0 && ki_t.is_finite()) {
+            return None;
+        }
+        let g = p.torque_constant_nm_per_a / p.resistance_ohm;
+        let kd_t = gains.kd_v_s_per_nm / h_s;
+        let kpd = gains.kp_v_per_nm + kd_t;
+        let a: Mat3 = [
+            [1.0, -ki_t, 0.0],
+            [g, -g * kpd, -g * kd_t],
+            [0.0, -1.0, 0.0],
+        ];
+        let c = [1.0, -kpd, -kd_t];
+        let mut pw: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let mut sigma = [0.0; 3];
+        let mut w = [[0.0; 3]; 3];
+        let mut reach = [0.0f64; 3];
+        let mut table = Vec::new();
+        for _ in 0..=CF_MAX_TICKS {
+            table.push(CfEntry {
+                sigma,
+                w,
+                a_pow: pw,
+            });
+            let norm = pw
+                .iter()
+                .map(|row| row.iter().map(|x| x.abs()).sum::<f64>())
+                .fold(0.0, f64::max);
+            if !norm.is_finite() {
+                return None;
+            }
+            if norm <= CF_DECAYED {
+                return Some(Self { reach, table });
+            }
+            // r = cᵀ Aᵏ
+            let r: [f64; 3] =
+                std::array::from_fn(|j| c[0] * pw[0][j] + c[1] * pw[1][j] + c[2] * pw[2][j]);
+            for i in 0..3 {
+                sigma[i] += r[i];
+                reach[i] = reach[i].max(r[i].abs());
+                for j in 0..3 {
+                    w[i][j] += r[i] * r[j];
+                }
+            }
+            pw = std::array::from_fn(|i| {
+                std::array::from_fn(|j| {
+                    pw[i][0] * a[0][j] + pw[i][1] * a[1][j] + pw[i][2] * a[2][j]
+                })
+            });
+        }
+        None
+    }
+
+    /// Adds the remaining `n` ticks of a call to `sums` (torque, current, voltage, power) and
+    /// moves the state to their end, when no tick can clamp; `false` (nothing changed) otherwise.
+    fn apply(
+        &self,
+        n: usize,
+        k: &CallConstants,
+        s: &mut WheelDriverState,
+        sums: &mut [f64; 4],
+    ) -> bool {
+        let v_star = k.resistance_ohm * (k.cmd_nm + k.friction_nm) / k.torque_constant;
+        let int_star = v_star - k.w_v;
+        let d = [
+            s.integrator_v - int_star,
+            s.measured_torque_nm - k.cmd_nm,
+            s.last_error_nm,
+        ];
+        let t =
+            self.reach[0] * d[0].abs() + self.reach[1] * d[1].abs() + self.reach[2] * d[2].abs();
+        let u_star = k.emf_v + v_star;
+        let margin =
+            CF_MARGIN_REL * (k.u_lo_v.abs().max(k.u_hi_v.abs()) + k.emf_v.abs() + v_star.abs() + t);
+        if !(u_star + t + margin <= k.u_hi_v && u_star - t - margin >= k.u_lo_v) {
+            return false;
+        }
+        let e = &self.table[n.min(self.table.len() - 1)];
+        let nf = n as f64;
+        let sd = e.sigma[0] * d[0] + e.sigma[1] * d[1] + e.sigma[2] * d[2];
+        let wd: [f64; 3] =
+            std::array::from_fn(|i| e.w[i][0] * d[0] + e.w[i][1] * d[1] + e.w[i][2] * d[2]);
+        let dwd = d[0] * wd[0] + d[1] * wd[1] + d[2] * wd[2];
+        let sum_v = nf * v_star + sd;
+        let sum_v2 = nf * v_star * v_star + 2.0 * v_star * sd + dwd;
+        sums[0] += k.torque_constant * (sum_v / k.resistance_ohm) - nf * k.friction_nm;
+        sums[1] += sum_v / k.resistance_ohm;
+        sums[2] += nf * k.emf_v + sum_v;
+        sums[3] += (sum_v2 + k.emf_v * sum_v) / k.resistance_ohm;
+        let ad: [f64; 3] = std::array::from_fn(|i| {
+            e.a_pow[i][0] * d[0] + e.a_pow[i][1] * d[1] + e.a_pow[i][2] * d[2]
+        });
+        s.integrator_v = int_star + ad[0];
+        s.measured_torque_nm = k.cmd_nm + ad[1];
+        s.last_error_nm = ad[2];
+        true
+    }
+}
+
+/// What is constant over one call, for the closed form.
+struct CallConstants {
+    cmd_nm: f64,
+    friction_nm: f64,
+    emf_v: f64,
+    /// The part of `v = U − K_e ω` that does not depend on the loop state: `U_ff − K_e ω`.
+    w_v: f64,
+    u_lo_v: f64,
+    u_hi_v: f64,
+    resistance_ohm: f64,
+    torque_constant: f64,
+}
+
+/// How a driver's calls were computed (diagnostics).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct LoopStats {
+    /// Nominal calls.
+    pub calls: u64,
+    /// Calls finished by the closed form (from their first tick or after ticking).
+    pub closed_form_calls: u64,
+    /// Loop ticks run one by one.
+    pub ticks: u64,
+}
+
 const ZERO_STATE: WheelDriverState = WheelDriverState {
     integrator_v: 0.0,
     measured_torque_nm: 0.0,
@@ -250,6 +426,10 @@ pub struct WheelDriver {
     gains: TorqueLoopParams,
     health: WheelHealth,
     state: WheelDriverState,
+    /// The closed form for a tick length, built on first use (`None` inside when the gains
+    /// have none).
+    closed_form: Option<(f64, Option<ClosedForm>)>,
+    stats: LoopStats,
 }
 
 impl WheelDriver {
@@ -265,7 +445,14 @@ impl WheelDriver {
             gains,
             health: WheelHealth::Nominal,
             state: ZERO_STATE,
+            closed_form: None,
+            stats: LoopStats::default(),
         })
+    }
+
+    /// How the calls so far were computed.
+    pub fn loop_stats(&self) -> LoopStats {
+        self.stats
     }
 
     /// The wheel parameters.
@@ -357,18 +544,43 @@ impl WheelDriver {
         let ticks = (dt_s / self.gains.pid_period_s - 1e-9).ceil().max(1.0);
         let n = ticks as usize;
         let h = dt_s / ticks;
-        let g = &self.gains;
         let friction = p.friction_torque_nm(omega);
         let emf = p.back_emf_v_s_per_rad * omega;
         let (u_lo, u_hi) = p.voltage_window_v(omega);
-        let u_ff = if g.feedforward {
+        let u_ff = if self.gains.feedforward {
             p.resistance_ohm * cmd / p.torque_constant_nm_per_a + emf
         } else {
             0.0
         };
-        let (mut sum_t, mut sum_i, mut sum_u, mut sum_p) = (0.0, 0.0, 0.0, 0.0);
+        if self.closed_form.as_ref().is_none_or(|(h_s, _)| *h_s != h) {
+            self.closed_form = Some((h, ClosedForm::build(p, &self.gains, h)));
+        }
+        let cf = self.closed_form.as_ref().and_then(|(_, cf)| cf.as_ref());
+        let constants = CallConstants {
+            cmd_nm: cmd,
+            friction_nm: friction,
+            emf_v: emf,
+            w_v: u_ff - emf,
+            u_lo_v: u_lo,
+            u_hi_v: u_hi,
+            resistance_ohm: p.resistance_ohm,
+            torque_constant: p.torque_constant_nm_per_a,
+        };
+        let g = &self.gains;
+        self.stats.calls += 1;
+        // (torque, current, voltage, power) summed over the ticks.
+        let mut sums = [0.0; 4];
         let mut s = self.state;
         for tick in 0..n {
+            // Between limits the rest of the call has a closed form (module header).
+            if let Some(cf) = cf
+                && cf.apply(n - tick, &constants, &mut s, &mut sums)
+            {
+                self.stats.closed_form_calls += 1;
+                break;
+            }
+            self.stats.ticks += 1;
+            let before = s;
             let e = cmd - s.measured_torque_nm;
             let u_raw = u_ff
                 + g.kp_v_per_nm * e
@@ -386,36 +598,42 @@ impl WheelDriver {
             let torque = p.torque_constant_nm_per_a * i - friction;
             s.measured_torque_nm = torque;
             s.last_error_nm = e;
-            sum_t += torque;
-            sum_i += i;
-            sum_u += u;
-            sum_p += u * i;
-            // Settled loop: once the error this tick saw and the error the next tick will see
-            // (after this tick's torque, which already reflects this call's speed and friction)
-            // are both below `SETTLED_REL` of the torques involved, both real modes (poles 0.72
-            // and 0.28 per tick) have decayed: two consecutive zeros of a·0.72^k + b·0.28^k need
-            // a = b = 0. Every remaining tick
-            // repeats this one to within that error, so the rest of the call is added at once.
-            // The loop settles in ≈ 100 of the 1000 ticks of a 1 s call; the mean torque moves
-            // by at most ≈ 2·SETTLED_REL·scale (test
+            sums[0] += torque;
+            sums[1] += i;
+            sums[2] += u;
+            sums[3] += u * i;
+            let rest = (n - tick - 1) as f64;
+            // A tick that left the state exactly as it found it (held in a limit with the
+            // integrator frozen) is repeated exactly by every later tick.
+            let repeats = s.integrator_v.to_bits() == before.integrator_v.to_bits()
+                && s.measured_torque_nm.to_bits() == before.measured_torque_nm.to_bits()
+                && s.last_error_nm.to_bits() == before.last_error_nm.to_bits();
+            // Settled loop (gains without the closed form): once the error this tick saw and
+            // the error the next tick will see (after this tick's torque, which already reflects
+            // this call's speed and friction) are both below `SETTLED_REL` of the torques
+            // involved, both real modes (poles 0.72 and 0.28 per tick) have decayed: two
+            // consecutive zeros of a·0.72^k + b·0.28^k need a = b = 0. Every remaining tick
+            // repeats this one to within that error, so the rest of the call is added at once;
+            // the mean torque moves by at most ≈ 2·SETTLED_REL·scale (test
             // `the_settled_loop_shortcut_matches_the_tick_by_tick_loop`).
             let scale = cmd.abs() + friction.abs();
-            if e.abs() <= SETTLED_REL * scale && (cmd - torque).abs() <= SETTLED_REL * scale {
-                let rest = (n - tick - 1) as f64;
-                sum_t += torque * rest;
-                sum_i += i * rest;
-                sum_u += u * rest;
-                sum_p += u * i * rest;
+            let settled =
+                e.abs() <= SETTLED_REL * scale && (cmd - torque).abs() <= SETTLED_REL * scale;
+            if repeats || settled {
+                sums[0] += torque * rest;
+                sums[1] += i * rest;
+                sums[2] += u * rest;
+                sums[3] += u * i * rest;
                 break;
             }
         }
         self.state = s;
         let nf = n as f64;
         Ok(MotorOutput {
-            motor_torque_nm: sum_t / nf,
-            current_a: sum_i / nf,
-            voltage_v: sum_u / nf,
-            power_w: sum_p / nf,
+            motor_torque_nm: sums[0] / nf,
+            current_a: sums[1] / nf,
+            voltage_v: sums[2] / nf,
+            power_w: sums[3] / nf,
             rotor_locked: false,
             limited,
         })
@@ -446,7 +664,11 @@ mod tests {
         let h = dt_s / n as f64;
         let emf = p.back_emf_v_s_per_rad * omega;
         let (u_lo, u_hi) = p.voltage_window_v(omega);
-        let u_ff = p.resistance_ohm * cmd / p.torque_constant_nm_per_a + emf;
+        let u_ff = if g.feedforward {
+            p.resistance_ohm * cmd / p.torque_constant_nm_per_a + emf
+        } else {
+            0.0
+        };
         let mut acc = [0.0; 4];
         for _ in 0..n {
             let e = cmd - s.measured_torque_nm;
@@ -482,6 +704,8 @@ mod tests {
         let p = WheelParams::tekever_ec20();
         let g = TorqueLoopParams::default_for(&p);
         let mut d = WheelDriver::new(p.clone(), g.clone()).unwrap();
+        // Tick by tick: the closed form off, as for gains that have none.
+        d.closed_form = Some((1e-3, None));
         let mut s = ZERO_STATE;
         let mut omega = 50.0;
         // 1 s calls (1000 ticks) with commands that change sign, saturate the current and the
@@ -526,6 +750,148 @@ mod tests {
             s = d.state();
             omega = (omega + want[0] / p.rotor_inertia_kg_m2).clamp(-900.0, 900.0);
         }
+        assert_eq!(d.loop_stats().closed_form_calls, 0);
+    }
+
+    /// Compares `d` with [`reference_call`] over `calls` of (dt, command, rotor speed): the
+    /// means to `SHORTCUT_REL_TOL` and the carried state to `STATE_TOL_REL` of the torques
+    /// involved (the transient `d` of the call included: the closed form's rounding scales
+    /// with it). Returns which calls were limited.
+    fn compare_with_reference(d: &mut WheelDriver, calls: &[(f64, f64, f64)]) -> Vec<bool> {
+        let p = d.params().clone();
+        let g = d.gains().clone();
+        let mut s = d.state();
+        let mut limited = Vec::new();
+        for (k, &(dt, cmd, omega)) in calls.iter().enumerate() {
+            let before = s;
+            let want = reference_call(&p, &g, &mut s, dt, cmd, omega);
+            let out = d.step(dt, cmd, omega).unwrap();
+            limited.push(out.limited);
+            let got = [
+                out.motor_torque_nm,
+                out.current_a,
+                out.voltage_v,
+                out.power_w,
+            ];
+            let tau = cmd.abs()
+                + p.friction_torque_nm(omega).abs()
+                + before.measured_torque_nm.abs()
+                + 1e-6;
+            let amp = tau / p.torque_constant_nm_per_a;
+            let volt = p.resistance_ohm * amp + (p.back_emf_v_s_per_rad * omega).abs();
+            let floor = [tau, amp, volt, volt * amp];
+            for ((a, b), f) in got.iter().zip(want).zip(floor) {
+                assert!(
+                    (a - b).abs() <= SHORTCUT_REL_TOL * (b.abs() + f),
+                    "call {k} (dt {dt}, cmd {cmd}, ω {omega}): {got:?} vs {want:?}"
+                );
+            }
+            let g_v = p.torque_constant_nm_per_a / p.resistance_ohm;
+            let st = d.state();
+            let diffs = [
+                (st.measured_torque_nm - s.measured_torque_nm).abs(),
+                g_v * (st.integrator_v - s.integrator_v).abs(),
+                (st.last_error_nm - s.last_error_nm).abs(),
+            ];
+            assert!(
+                diffs.iter().all(|x| *x <= STATE_TOL_REL * tau),
+                "call {k}: state {st:?} vs {s:?}"
+            );
+            s = st;
+        }
+        limited
+    }
+
+    /// Calls that leave every limit alone, then saturate the current, the voltage (high speed:
+    /// `K_e ω + R I_max > 6 V`) and the speed governor (near `ω_max`), for 1000, 100, 34 and 10
+    /// ticks per call.
+    fn limit_calls() -> Vec<(f64, f64, f64)> {
+        let mut calls = Vec::new();
+        for dt in [1.0, 0.1, 0.0333, 0.01] {
+            for (cmd, omega) in [
+                (2e-3, 50.0),
+                (2.1e-3, 52.0),
+                (-1e-3, 55.0),
+                (1e-5, 0.05), // inside the Coulomb band
+                (0.0, -0.02),
+                (5e-2, 100.0), // current limit
+                (5e-2, 101.0),
+                (-4e-3, 101.0),
+                (3e-3, 900.0), // voltage limit: U_hi = 6 V at 900 rad/s
+                (3e-3, 900.0),
+                (1e-3, 900.0),
+                (-2e-3, 900.0),
+                (1e-3, 942.4), // speed governor: ω_max − ω = 0.078 rad/s
+                (-1e-3, 941.0),
+                (7e-3, -300.0),
+                (-7.6e-3, -300.0),
+                (4e-4, -300.0),
+                (4e-4, -300.0),
+            ] {
+                calls.push((dt, cmd, omega));
+            }
+        }
+        calls
+    }
+
+    #[test]
+    fn the_closed_form_matches_the_tick_by_tick_loop() {
+        let p = WheelParams::tekever_ec20();
+        let calls = limit_calls();
+        // Our gains; the same with proportional and derivative action; no feed-forward.
+        let g0 = TorqueLoopParams::default_for(&p);
+        let gain = p.torque_constant_nm_per_a / p.resistance_ohm;
+        let gains = [
+            g0.clone(),
+            TorqueLoopParams {
+                kp_v_per_nm: 0.3 / gain,
+                kd_v_s_per_nm: 0.05 * g0.pid_period_s / gain,
+                ..g0.clone()
+            },
+            TorqueLoopParams {
+                feedforward: false,
+                kp_v_per_nm: 0.5 / gain,
+                ..g0.clone()
+            },
+        ];
+        for g in gains {
+            let mut d = WheelDriver::new(p.clone(), g.clone()).unwrap();
+            let limited = compare_with_reference(&mut d, &calls);
+            let stats = d.loop_stats();
+            // Every limit was hit at every call length (current: call 5, voltage: 8, speed
+            // governor: 12 of each block of 18), and the closed form carried most calls.
+            for block in limited.chunks(18) {
+                assert!(block[5] && block[8] && block[12], "{g:?}: {limited:?}");
+            }
+            assert!(
+                stats.closed_form_calls * 2 >= stats.calls,
+                "{g:?}: {stats:?}"
+            );
+            assert!(stats.ticks > 0);
+        }
+        // The bench wheel (no friction, 7.59 mN m current limit) held at its torque limit.
+        let mut q = p.clone();
+        q.coulomb_friction_nm = 0.0;
+        q.viscous_friction_nm_s_per_rad = 0.0;
+        q.current_limit_a = 7.59e-3 / q.torque_constant_nm_per_a;
+        let mut d = WheelDriver::new(q.clone(), TorqueLoopParams::default_for(&q)).unwrap();
+        let held: Vec<_> = (0..20)
+            .map(|k| (1.0, if k < 10 { 7.59e-3 } else { -1e-3 }, 10.0 * k as f64))
+            .collect();
+        compare_with_reference(&mut d, &held);
+    }
+
+    /// A 1 s call costs a handful of ticks once the closed form applies (the reason for it).
+    #[test]
+    fn the_closed_form_replaces_the_ticks_of_an_unlimited_call() {
+        let mut d = driver();
+        for k in 0..100 {
+            d.step(1.0, 1e-3 * (k as f64 * 0.1).sin(), 50.0 + k as f64)
+                .unwrap();
+        }
+        let stats = d.loop_stats();
+        assert_eq!(stats.closed_form_calls, 100, "{stats:?}");
+        assert_eq!(stats.ticks, 0, "{stats:?}");
     }
 
     fn driver() -> WheelDriver {

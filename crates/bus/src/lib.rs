@@ -834,6 +834,29 @@ impl BusNode {
         service: Service,
         wheel_id: Option<u32>,
     ) -> Result<Subscriber<'_, T>, BusError> {
+        self.subscriber_with(service, wheel_id, true)
+    }
+
+    /// A subscriber without a listener: it is never woken, so publishers do not pay a
+    /// notification for it, and it is read with [`Subscriber::receive`] once a causally later
+    /// message has arrived on another service (every sample sent before that message is then in
+    /// its queue). [`Subscriber::wait_for_step`] still works on it, by polling every
+    /// [`POLLED_WAIT_PERIOD`]. Used by a wheel with the `registry` law to read the other wheels'
+    /// status without waking on each of them.
+    pub fn polled_subscriber<T: BusMessage + ZeroCopySend>(
+        &self,
+        service: Service,
+        wheel_id: Option<u32>,
+    ) -> Result<Subscriber<'_, T>, BusError> {
+        self.subscriber_with(service, wheel_id, false)
+    }
+
+    fn subscriber_with<T: BusMessage + ZeroCopySend>(
+        &self,
+        service: Service,
+        wheel_id: Option<u32>,
+        woken: bool,
+    ) -> Result<Subscriber<'_, T>, BusError> {
         let spec = checked_spec::<T>(service)?;
         let name = service_name(service, wheel_id)?;
         let factory = self.open_pubsub::<T>(spec, &name)?;
@@ -846,11 +869,17 @@ impl BusNode {
             .buffer_size(spec.limits.subscriber_buffer_size)
             .create()
             .map_err(|e| ice_err("subscriber create", &name, e))?;
-        let listener = events
-            .listener_builder()
-            .name(&port_name)
-            .create()
-            .map_err(|e| ice_err("listener create", &name, e))?;
+        let listener = if woken {
+            Some(
+                events
+                    .listener_builder()
+                    .name(&port_name)
+                    .create()
+                    .map_err(|e| ice_err("listener create", &name, e))?,
+            )
+        } else {
+            None
+        };
         Ok(Subscriber {
             bus: self,
             subscriber,
@@ -965,11 +994,15 @@ impl<T: BusMessage + ZeroCopySend> Publisher<T> {
 /// Poll period of the start-up barriers (start-up only; steps are event driven).
 const STARTUP_POLL: Duration = Duration::from_millis(1);
 
+/// Poll period of [`Subscriber::wait_for_step`] on a [`BusNode::polled_subscriber`].
+pub const POLLED_WAIT_PERIOD: Duration = Duration::from_micros(200);
+
 /// Receives `T` from one service, matched by step.
 pub struct Subscriber<'n, T: BusMessage + ZeroCopySend> {
     bus: &'n BusNode,
     subscriber: iceoryx2::port::subscriber::Subscriber<ipc::Service, T, ()>,
-    listener: iceoryx2::port::listener::Listener<ipc::Service>,
+    /// `None` for a [`BusNode::polled_subscriber`].
+    listener: Option<iceoryx2::port::listener::Listener<ipc::Service>>,
     factory: PubSubFactory<T>,
     _events: EventFactory,
     name: String,
@@ -1040,17 +1073,48 @@ impl<T: BusMessage + ZeroCopySend> Subscriber<'_, T> {
     /// service's publisher dies, [`BusError::Timeout`] after `policy.timeout`, and
     /// [`BusError::Terminated`] on SIGINT/SIGTERM.
     pub fn wait_for_step(&mut self, step: u64, policy: &WaitPolicy) -> Result<T, BusError> {
+        self.wait_until(step, policy, Self::take_step)
+    }
+
+    /// Blocks until a message of `step` or later has arrived, without taking it (a later
+    /// [`Subscriber::wait_for_step`] or [`Subscriber::receive`] returns it). Lets a node wake on
+    /// its causally last input only: once that input of step k is in, every input sent before
+    /// it is already queued on the other (polled) subscribers. Fails as
+    /// [`Subscriber::wait_for_step`] does, except that a later step is not an error.
+    pub fn wait_for_arrival(&mut self, step: u64, policy: &WaitPolicy) -> Result<(), BusError> {
+        self.wait_until(step, policy, |me: &mut Self, step| {
+            Ok(me.pending.iter().any(|m| m.step() >= step).then_some(()))
+        })
+    }
+
+    /// The wait loop of [`Self::wait_for_step`] and [`Self::wait_for_arrival`]: drains, asks
+    /// `ready`, sleeps on the listener (or polls), checks liveness and the timeout.
+    fn wait_until<R>(
+        &mut self,
+        step: u64,
+        policy: &WaitPolicy,
+        ready: impl Fn(&mut Self, u64) -> Result<Option<R>, BusError>,
+    ) -> Result<R, BusError> {
+        // Already received (by an earlier drain, e.g. `wait_for_arrival` then `wait_for_step`):
+        // no system call. The wake-ups it caused are drained by the next wait that does sleep.
+        if let Some(m) = ready(self, step)? {
+            return Ok(m);
+        }
         let start = Instant::now();
         let mut next_liveness = start + policy.liveness_period;
         let mut dead_seen: Vec<String> = Vec::new();
+        let mut woke = false;
         loop {
             // Drain wake-ups first, then samples: a sample published before its notification is
             // then always seen after the wake-up it caused.
-            self.listener
-                .try_wait(|_| {})
-                .map_err(|e| ice_err("Listener::try_wait", &self.name, e))?;
+            // (Once per wait: after a `timed_wait` the wake-ups it returned are consumed.)
+            if let Some(listener) = self.listener.as_ref().filter(|_| !woke) {
+                listener
+                    .try_wait(|_| {})
+                    .map_err(|e| ice_err("Listener::try_wait", &self.name, e))?;
+            }
             self.drain()?;
-            if let Some(m) = self.take_step(step)? {
+            if let Some(m) = ready(self, step)? {
                 return Ok(m);
             }
             let publishers = self.factory.dynamic_config().number_of_publishers();
@@ -1070,7 +1134,7 @@ impl<T: BusMessage + ZeroCopySend> Subscriber<'_, T> {
                 if self.seen_publisher && publishers == 0 {
                     // The publisher may have sent the step just before dying.
                     self.drain()?;
-                    if let Some(m) = self.take_step(step)? {
+                    if let Some(m) = ready(self, step)? {
                         return Ok(m);
                     }
                     dead_seen.sort();
@@ -1095,8 +1159,12 @@ impl<T: BusMessage + ZeroCopySend> Subscriber<'_, T> {
             let slice = (start + policy.timeout)
                 .min(next_liveness)
                 .saturating_duration_since(now);
-            match self.listener.timed_wait(|_| {}, slice) {
-                Ok(_) => {}
+            let Some(listener) = &self.listener else {
+                std::thread::sleep(slice.min(POLLED_WAIT_PERIOD));
+                continue;
+            };
+            match listener.timed_wait(|_| {}, slice) {
+                Ok(_) => woke = true,
                 Err(iceoryx2::port::listener::ListenerWaitError::InterruptSignal) => {
                     // SIGINT/SIGTERM interrupts the wait; check_termination decides.
                     self.bus.check_termination()?;

@@ -479,3 +479,56 @@ fn run_ids_are_validated() {
         Err(BusError::RunPathTooLong { .. })
     ));
 }
+
+/// A polled subscriber (no listener) receives every sample sent after it exists, and
+/// `wait_for_arrival` waits for a step without taking it: the two halves of the one-wake-up
+/// reading of the node processes (adcs_node_common, "Wake-ups").
+#[test]
+fn polled_subscribers_and_arrival_waits_keep_every_sample_in_step_order() {
+    let run = unique_run("pol");
+    let node = BusNode::new(&run, "node").unwrap();
+    let mut woken = node
+        .subscriber::<WheelCommand>(Service::WheelCommand, Some(WHEEL_ID))
+        .unwrap();
+    let mut polled = node
+        .polled_subscriber::<WheelCommand>(Service::WheelCommand, Some(WHEEL_ID))
+        .unwrap();
+    let publisher = node
+        .publisher::<WheelCommand>(Service::WheelCommand, Some(WHEEL_ID))
+        .unwrap();
+    let command = |step| WheelCommand {
+        step,
+        wheel_id: WHEEL_ID,
+        valid: WheelCommand::VALID_TORQUE,
+        torque_cmd_nm: step as f64 * 1e-4,
+    };
+    for step in 0..3 {
+        publisher.send(&command(step)).unwrap();
+    }
+    // The arrival of step 1 is seen (step 0 is there too), nothing is taken.
+    woken.wait_for_arrival(1, &test_policy()).unwrap();
+    woken.wait_for_arrival(0, &test_policy()).unwrap();
+    for step in 0..3 {
+        assert_eq!(
+            woken.wait_for_step(step, &test_policy()).unwrap(),
+            command(step)
+        );
+        assert_eq!(
+            polled.wait_for_step(step, &test_policy()).unwrap(),
+            command(step)
+        );
+    }
+    // Nothing sent for step 3: a polled wait times out like a woken one.
+    let short = WaitPolicy {
+        timeout: Duration::from_millis(50),
+        liveness_period: Duration::from_millis(10),
+    };
+    assert!(matches!(
+        polled.wait_for_step(3, &short),
+        Err(BusError::Timeout { step: 3, .. })
+    ));
+    assert!(matches!(
+        woken.wait_for_arrival(3, &short),
+        Err(BusError::Timeout { step: 3, .. })
+    ));
+}

@@ -101,6 +101,18 @@ pub(crate) fn check_inertia(j: &Matrix3<f64>) -> Result<(), ControlError> {
             expected: "a symmetric matrix",
         });
     }
+    // Fast path (this runs every step in every wheel node): Sylvester's criterion on the lower
+    // triangle, which the eigenvalue solver also reads. Leading minors above 1e-12 of their
+    // scale are positive beyond any rounding, and then so is every eigenvalue; anything closer
+    // to singular is decided by the eigenvalues as before.
+    let (a, b, c) = (j[(0, 0)], j[(1, 0)], j[(2, 0)]);
+    let (d, e, f) = (j[(1, 1)], j[(2, 1)], j[(2, 2)]);
+    let m2 = a * d - b * b;
+    let m3 = a * (d * f - e * e) - b * (b * f - e * c) + c * (b * e - d * c);
+    let scale = j.abs().max();
+    if a > 1e-12 * scale && m2 > 1e-12 * scale * scale && m3 > 1e-12 * scale * scale * scale {
+        return Ok(());
+    }
     let lmin = j.symmetric_eigenvalues().min();
     if lmin <= 0.0 {
         return Err(ControlError::Invalid {
@@ -154,4 +166,35 @@ pub fn pd_control(
         dq,
         omega_local_b_rad_s: omega_local,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The Sylvester fast path accepts exactly what the eigenvalue test accepts, over positive
+    /// definite, indefinite, singular and nearly singular inertias (rotated, so that the
+    /// off-diagonal terms matter).
+    #[test]
+    fn the_inertia_check_agrees_with_the_smallest_eigenvalue() {
+        let r = nalgebra::Rotation3::from_euler_angles(0.3, -0.7, 1.1).into_inner();
+        let cases = [
+            [1.9, 5.6, 5.3],
+            [1e-3, 2e-3, 3e-3],
+            [4.0, 1e-6, 4.0],
+            [4.0, 1e-13, 4.0],
+            [4.0, 0.0, 4.0],
+            [4.0, -1e-6, 4.0],
+            [-1.0, 2.0, 3.0],
+            [1.0, 1.0, -1e-3],
+        ];
+        for diag in cases {
+            let j = r * Matrix3::from_diagonal(&Vector3::from(diag)) * r.transpose();
+            let want = j.symmetric_eigenvalues().min() > 0.0;
+            assert_eq!(check_inertia(&j).is_ok(), want, "{diag:?}");
+        }
+        // A zero matrix and a non-finite one are refused.
+        assert!(check_inertia(&Matrix3::zeros()).is_err());
+        assert!(check_inertia(&Matrix3::from_element(f64::NAN)).is_err());
+    }
 }

@@ -47,7 +47,7 @@ pub use geometry::{
 };
 pub use gravity_gradient::{gravity_gradient_torque, gravity_gradient_torque_from_position};
 pub use mass::MassModel;
-pub use raytrace::{Exposure, Resolution, exposures};
+pub use raytrace::{Exposure, Resolution, exposures, exposures_sampled};
 pub use srp::{TorqueBudget, srp_force_torque, torque_budget};
 pub use study::{PitchRow, PitchStudy, PitchStudyInput, pitch_study, pitch_torques};
 

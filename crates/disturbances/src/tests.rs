@@ -482,6 +482,84 @@ fn body_shadows_the_wing_downstream_as_eq_70_to_73() {
     assert_eq!(e2[ks].lit_area_m2, 0.0);
 }
 
+/// A direction uniform on the sphere from a SplitMix64 stream (deterministic, no dependency).
+fn random_direction(state: &mut u64) -> Unit<Vector3<f64>> {
+    let mut next = || {
+        *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let z = 2.0 * next() - 1.0;
+    let phi = std::f64::consts::TAU * next();
+    let s = (1.0 - z * z).sqrt();
+    Unit::new_normalize(Vector3::new(s * phi.cos(), s * phi.sin(), z))
+}
+
+#[test]
+fn row_interval_exposures_match_the_ray_by_ray_reference() {
+    // The closed-form row intervals of `exposures` decide the same samples as one ray per sample
+    // (`exposures_sampled`): identical lit counts (so identical areas) and centroids to 1e-12 m.
+    // Random directions, plus the special ones where shadow edges meet sample rows or plates
+    // are coplanar (forward flight, the eq. 70–73 case, flow along the wing plane).
+    let mut special = vec![
+        Vector3::new(1.0, 0.0, 0.0),
+        Vector3::new(-1.0, 0.0, 0.0),
+        Vector3::new(0.0, 0.3, 1.0),
+        Vector3::new(0.0, -0.3, -1.0),
+        Vector3::new(0.0, 1.0, 1.0),
+        Vector3::new(0.0, 1.0, 0.0),
+        Vector3::new(0.0, 0.0, 1.0),
+        Vector3::new(0.0, 0.0, -1.0),
+        Vector3::new(0.99, 0.05, -0.1),
+    ];
+    let mut state = 0x5eed_u64;
+    let mut compared = 0usize;
+    let mut shadowed = 0usize;
+    for (geometry, n_random) in [
+        (infante(), 1000),
+        (Geometry::infante(0.007), 500),
+        (stowed(), 500),
+    ] {
+        let panels = geometry.panels().unwrap();
+        let dirs: Vec<Unit<Vector3<f64>>> = special
+            .drain(..)
+            .map(Unit::new_normalize)
+            .chain((0..n_random).map(|_| random_direction(&mut state)))
+            .collect();
+        special = dirs.iter().take(9).map(|d| d.into_inner()).collect();
+        for (k, d) in dirs.iter().enumerate() {
+            let n = [1, 7, 24][k % 3];
+            let res = Resolution {
+                samples_per_edge: n,
+            };
+            let fast = exposures(&panels, d, res).unwrap();
+            let reference = exposures_sampled(&panels, d, res).unwrap();
+            for ((f, r), panel) in fast.iter().zip(&reference).zip(&panels) {
+                assert_eq!(f.cos_incidence, r.cos_incidence);
+                assert_eq!(f.lit_area_m2, r.lit_area_m2, "direction {d:?}, N = {n}");
+                assert!(
+                    (f.lit_centroid_b_m - r.lit_centroid_b_m).norm() <= 1e-12,
+                    "direction {d:?}, N = {n}: {} vs {}",
+                    f.lit_centroid_b_m,
+                    r.lit_centroid_b_m
+                );
+                compared += 1;
+                // Partly shadowed panels are where the two could differ.
+                if f.cos_incidence > 0.0 && f.lit_area_m2 < panel.area_m2 {
+                    shadowed += 1;
+                }
+            }
+        }
+    }
+    // The comparison covered shadowed panels, not only trivially lit ones.
+    assert!(
+        compared > 10_000 && shadowed > 1000,
+        "{compared} {shadowed}"
+    );
+}
+
 #[test]
 fn ray_traced_body_area_equals_the_projected_box_area() {
     // A convex body: its lit faces' area projected on the flow equals the box's projected area

@@ -270,6 +270,18 @@ pub struct WheelNode {
     /// then held and whether this wheel was limited (no adaptation across a limited step).
     blind_last: Option<BlindMemory>,
     blind_max_rate_rad_s: f64,
+    /// The PD gains of the last bus inertia estimate, `ω_n` and `ζ` (they change only with the
+    /// estimate or the gain set; eq. 153/154 and the inertia check run only then).
+    gains: Option<GainsMemory>,
+}
+
+/// [`PdGains`] and the bus fields they were computed from (bit patterns).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct GainsMemory {
+    inertia_bits: [u64; 9],
+    omega_n_bits: u64,
+    zeta_bits: u64,
+    gains: PdGains,
 }
 
 /// The previous step as the blind law remembers it.
@@ -360,6 +372,7 @@ impl WheelNode {
                 "wheel.blind_max_rate_rad_s",
                 config.blind_max_rate_rad_s,
             )?,
+            gains: None,
         })
     }
 
@@ -494,7 +507,9 @@ impl WheelNode {
             return Err(HoldReason::ModeNotRegulating);
         }
 
-        let l_nm = control_torque(bus).ok_or(HoldReason::BadAttitudeData)?;
+        let l_nm = self
+            .control_torque(bus)
+            .ok_or(HoldReason::BadAttitudeData)?;
         report.control_torque_nm = l_nm;
         self.adapt_blind(bus);
         let share = self.share(&l_nm, inputs.registry, report);
@@ -612,24 +627,46 @@ impl WheelNode {
         // Present in both arms above.
         self.registry.as_ref().ok_or(ControlError::EmptyAssembly)
     }
-}
 
-/// Eq. 146 from the bus: `None` when the flagged-valid data are not usable.
-fn control_torque(bus: &AttitudeBus) -> Option<Vector3<f64>> {
-    let q_est = from_thesis(bus.q_est_bi).ok()?;
-    let q_des = from_thesis(bus.q_desired_bi).ok()?;
-    if !finite(&bus.omega_est_b_rad_s) || !finite(&bus.omega_ref_b_rad_s) {
-        return None;
+    /// Eq. 146 from the bus: `None` when the flagged-valid data are not usable.
+    fn control_torque(&mut self, bus: &AttitudeBus) -> Option<Vector3<f64>> {
+        let q_est = from_thesis(bus.q_est_bi).ok()?;
+        let q_des = from_thesis(bus.q_desired_bi).ok()?;
+        if !finite(&bus.omega_est_b_rad_s) || !finite(&bus.omega_ref_b_rad_s) {
+            return None;
+        }
+        let gains = self.gains_for(bus)?;
+        let dq = attitude_error(&q_est, &q_des);
+        let omega_local = vec3(&bus.omega_est_b_rad_s) - vec3(&bus.omega_ref_b_rad_s);
+        Some(pd_torque(&gains, &dq, &omega_local))
     }
-    let gains = PdGains::from_response(
-        &inertia_from_bus(&bus.inertia_est_kg_m2),
-        bus.omega_n_rad_s,
-        bus.zeta,
-    )
-    .ok()?;
-    let dq = attitude_error(&q_est, &q_des);
-    let omega_local = vec3(&bus.omega_est_b_rad_s) - vec3(&bus.omega_ref_b_rad_s);
-    Some(pd_torque(&gains, &dq, &omega_local))
+
+    /// [`PdGains::from_response`] of the bus fields, recomputed only when they change; `None`
+    /// when they are refused (then nothing is remembered: the next step tries again).
+    fn gains_for(&mut self, bus: &AttitudeBus) -> Option<PdGains> {
+        let inertia_bits = bus.inertia_est_kg_m2.map(f64::to_bits);
+        let (omega_n_bits, zeta_bits) = (bus.omega_n_rad_s.to_bits(), bus.zeta.to_bits());
+        if let Some(m) = &self.gains
+            && m.inertia_bits == inertia_bits
+            && m.omega_n_bits == omega_n_bits
+            && m.zeta_bits == zeta_bits
+        {
+            return Some(m.gains);
+        }
+        let gains = PdGains::from_response(
+            &inertia_from_bus(&bus.inertia_est_kg_m2),
+            bus.omega_n_rad_s,
+            bus.zeta,
+        )
+        .ok();
+        self.gains = gains.map(|gains| GainsMemory {
+            inertia_bits,
+            omega_n_bits,
+            zeta_bits,
+            gains,
+        });
+        gains
+    }
 }
 
 #[cfg(test)]

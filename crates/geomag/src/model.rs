@@ -4,6 +4,7 @@ use crate::error::{GeomagError, ParseError};
 use crate::frames::{Geodetic, ecef_to_geodetic, geodetic_to_meridian};
 use crate::parse::{Coeffs, MAX_DEGREE, N_COEFFS, idx, parse_cof, parse_shc};
 use crate::synthesis::Basis;
+use adcs_attitude::wgs84;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -445,6 +446,12 @@ impl Model {
 
     /// Coefficients and rates at an epoch already checked to be valid.
     fn evaluate_coefficients(&self, epoch_year: f64) -> Evaluated {
+        self.evaluate_coefficients_with(epoch_year, true)
+    }
+
+    /// [`Model::evaluate_coefficients`]; the rates are left at zero unless `with_rate` (the
+    /// field alone, the simulator's every-step case, needs only `g` and `h`).
+    fn evaluate_coefficients_with(&self, epoch_year: f64, with_rate: bool) -> Evaluated {
         let mut out = Evaluated {
             g: [0.0; N_COEFFS],
             h: [0.0; N_COEFFS],
@@ -461,12 +468,19 @@ impl Model {
                 h_dot,
             } => {
                 let dt = epoch_year - t0;
-                for k in 0..=last {
-                    out.g[k] = g[k] + dt * g_dot[k];
-                    out.h[k] = h[k] + dt * h_dot[k];
+                for (((og, oh), (g, h)), (gd, hd)) in out.g[..=last]
+                    .iter_mut()
+                    .zip(&mut out.h[..=last])
+                    .zip(g[..=last].iter().zip(&h[..=last]))
+                    .zip(g_dot[..=last].iter().zip(&h_dot[..=last]))
+                {
+                    *og = g + dt * gd;
+                    *oh = h + dt * hd;
                 }
-                out.g_dot[..=last].copy_from_slice(&g_dot[..=last]);
-                out.h_dot[..=last].copy_from_slice(&h_dot[..=last]);
+                if with_rate {
+                    out.g_dot[..=last].copy_from_slice(&g_dot[..=last]);
+                    out.h_dot[..=last].copy_from_slice(&h_dot[..=last]);
+                }
             }
             Coefficients::Snapshots { epochs_year, g, h } => {
                 // Interval i with epochs[i] <= t < epochs[i+1]; t = last epoch uses the final
@@ -483,8 +497,10 @@ impl Model {
                     let dh = h[i + 1][k] - h[i][k];
                     out.g[k] = g[i][k] + w * dg;
                     out.h[k] = h[i][k] + w * dh;
-                    out.g_dot[k] = dg / span;
-                    out.h_dot[k] = dh / span;
+                    if with_rate {
+                        out.g_dot[k] = dg / span;
+                        out.h_dot[k] = dh / span;
+                    }
                 }
             }
         }
@@ -501,7 +517,7 @@ impl Model {
         epoch_year: f64,
         with_rate: bool,
     ) -> ([f64; 3], [f64; 3]) {
-        let c = self.evaluate_coefficients(epoch_year);
+        let c = self.evaluate_coefficients_with(epoch_year, with_rate);
         let basis = Basis::new(r_m, sin_lat_c, cos_lat_c, lon_rad, self.degree);
         let b = basis.components(&c.g, &c.h, self.degree);
         let db = if with_rate {
@@ -584,9 +600,18 @@ impl Model {
             }
         }
         self.check_epoch(epoch_year)?;
-        self.check_height(ecef_to_geodetic(r_ecef_m).height_m)?;
         let p = r_ecef_m.x.hypot(r_ecef_m.y);
         let r = p.hypot(r_ecef_m.z);
+        // The ellipsoid lies between the spheres of radii b and a, so the geodetic height is
+        // within [r − a, r − b]: when that whole interval (with a 1 m margin, far above the
+        // height's rounding) is inside the valid range, the iterative geodetic conversion
+        // cannot change the verdict and is skipped.
+        let v = &self.validity;
+        let surely_valid =
+            r - wgs84::A_M >= v.height_min_m + 1.0 && r - wgs84::B_M <= v.height_max_m - 1.0;
+        if !surely_valid {
+            self.check_height(ecef_to_geodetic(r_ecef_m).height_m)?;
+        }
         // At the pole (p = 0) the longitude is 0 by convention, for both the basis and the frame.
         let lon = if p > 0.0 {
             r_ecef_m.y.atan2(r_ecef_m.x)

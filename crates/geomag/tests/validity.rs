@@ -178,3 +178,29 @@ fn embedded_files_have_the_published_epochs_and_degrees() {
         assert_eq!(m.degree(), degree, "{}", m.name());
     }
 }
+
+#[test]
+fn the_ecef_height_check_agrees_with_the_geodetic_height_near_both_limits() {
+    // field_ecef skips the geodetic conversion when the whole shell [r − a, r − b] is valid;
+    // across the 21 km band where that shortcut cannot decide, and on either side of it, the
+    // verdict must be the geodetic height's, at the equator, mid-latitude and the pole.
+    for (model, t0, _, h_lo, h_hi) in published_ranges() {
+        for lat_deg in [0.0, 30.0, 60.0, 89.9, 90.0] {
+            for limit in [h_lo, h_hi] {
+                for step in -60..=60 {
+                    let h = limit + f64::from(step) * 500.0 + 0.25;
+                    let r =
+                        adcs_geomag::geodetic_to_ecef(&Geodetic::from_degrees(lat_deg, 20.0, h));
+                    let expect = (h_lo..=h_hi).contains(&h);
+                    let got = model.field_ecef(&r, t0);
+                    assert_eq!(
+                        got.is_ok(),
+                        expect,
+                        "{} lat {lat_deg} h {h}: {got:?}",
+                        model.name()
+                    );
+                }
+            }
+        }
+    }
+}

@@ -49,6 +49,9 @@
 
 use core::fmt;
 
+pub mod cdr;
+pub use cdr::{CdrError, CdrMessage};
+
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -123,6 +126,28 @@ macro_rules! bus_message {
             const LAYOUT_HASH: u64 = fnv1a64(Self::LAYOUT.as_bytes());
             fn step(&self) -> u64 {
                 self.step
+            }
+        }
+
+        impl $crate::cdr::CdrMessage for $name {
+            const CDR_SIZE: usize = 0 $( + <$ty as $crate::cdr::CdrField>::SIZE )*;
+            fn encode_cdr(&self, out: &mut Vec<u8>) {
+                let mut w = $crate::cdr::CdrWriter::new(out);
+                $( $crate::cdr::CdrField::write(&self.$field, &mut w); )*
+            }
+            fn decode_cdr(stream: &[u8]) -> Result<Self, $crate::cdr::CdrError> {
+                let mut r = $crate::cdr::CdrReader::new(stream, $type_name, Self::CDR_SIZE)?;
+                Ok(Self { $( $field: <$ty as $crate::cdr::CdrField>::read(&mut r)? ),* })
+            }
+            fn ros2msg() -> String {
+                let mut s = String::new();
+                $(
+                    s.push_str(&<$ty as $crate::cdr::CdrField>::ros_type());
+                    s.push(' ');
+                    s.push_str($crate::cdr::ros_field_name(stringify!($field)));
+                    s.push('\n');
+                )*
+                s
             }
         }
     };
@@ -771,11 +796,13 @@ pub const SERVICES: &[ServiceSpec] = &[
         true,
         limits(2, 4),
     ),
+    // Subscribers: mtq, recorder, a spare and every wheel (the `registry` law reads the others'
+    // axes from their status).
     spec::<WheelStatus>(
         Service::WheelStatus,
         "adcs/wheel_status",
         false,
-        limits(MAX_WHEELS + 2, 8),
+        limits(MAX_WHEELS + 2, MAX_WHEELS + 4),
     ),
     spec::<WheelAnnounce>(
         Service::WheelAnnounce,
@@ -1022,6 +1049,8 @@ mod tests {
     fn limits_accommodate_sixteen_wheels() {
         let status = spec_of(Service::WheelStatus).limits;
         assert!(status.max_publishers >= MAX_WHEELS);
+        // mtq + recorder + 16 wheels (the `registry` law)
+        assert!(status.max_subscribers >= MAX_WHEELS + 2);
         let att = spec_of(Service::Attitude).limits;
         // 16 wheels + mtq + modes + recorder
         assert!(att.max_subscribers >= MAX_WHEELS + 3);

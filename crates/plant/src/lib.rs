@@ -19,8 +19,30 @@
 //!
 //! # Assumptions and limitations
 //! - Orbit knowledge is perfect (the sensor frame's position is the truth: a GPS stand-in).
-//! - The environment is evaluated at the bus rate; sub-steps see it held.
+//! - The environment is sampled once per bus step; sub-steps see it held.
+//! - The slow environment models (below) run at a lower rate and are interpolated.
 //! - Magnetometers see the magnetorquers' field only as "unusable while active" (thesis §3).
+//!
+//! # The slow environment models at a lower rate
+//! The geomagnetic field in GCI (spherical harmonic model, degree 12–13), the NRLMSISE-00
+//! density and the Sun ephemeris depend only on time and the orbit position (never on the
+//! attitude or on anything the flight software does), and they vary on the orbit's time scale
+//! (period ≈ 5700 s). With `environment_update_period_s` = `P` = `K dt` (`K` ≥ 2) they are
+//! evaluated only at the *nodes*, steps `k = mK` (the orbit is analytic, so the node ahead is
+//! known), and step `k` gets the linear interpolation between nodes `m = ⌊k/K⌋` and `m + 1`
+//! (the Sun direction renormalised). The schedule depends on the step index only, so every
+//! transport computes the same bits; at a node the sample is the full-rate sample exactly.
+//! Eclipse, orbit state, albedo and everything attitude-dependent stay at the bus rate.
+//!
+//! Stated error of linear interpolation, `≤ P²/8 · max|f''|`: for the 500 km orbit, the field
+//! rotates at about twice the orbital rate `n` (|B''| ≈ 4n²|B| ≈ 2e-10 T/s²) and the density
+//! varies by the day–night bulge and the oblateness-driven altitude swing at `n` and `2n`. At the
+//! default `P` = 10 s: |ΔB| ≤ 5 nT (magnetometer noise: hundreds of nT), |Δρ|/ρ ≤ 1e-4,
+//! Sun direction ≤ 1e-12 rad (measured: 4.3 nT, 8.9e-5, 3e-14 rad). The unit test
+//! `slow_environment_at_10_s_stays_within_its_stated_error` checks these bounds against the
+//! full-rate models at every step of three orbits of the mission (start, +12 h, +27 h).
+//! A chaotic trajectory (a tumbling spacecraft) amplifies even these errors: see the comment
+//! on `update_period_s` in `scenarios/infante_mission.toml`.
 //!
 //! # Power, faults and deployment (thesis ch. 11–12)
 //! - With a `[power]` set-up the plant steps an `adcs-power` battery each step: solar generation
@@ -43,7 +65,7 @@ use adcs_disturbances::{
 };
 use adcs_dynamics::{Rotor, RotorId, Spacecraft, WheelCoupling};
 use adcs_environment::{
-    EclipseParams, Epoch, Orbit, SimTime, eclipse, frames, gmst_rad, sun_gci,
+    EclipseParams, Epoch, Orbit, SimTime, SunPosition, eclipse, frames, gmst_rad, sun_gci,
     time::{day_of_year, decimal_year, ut_seconds_of_day},
 };
 use adcs_geomag::{Model, ModelKind};
@@ -247,7 +269,16 @@ pub struct PlantSetup {
     pub eclipse: EclipseParams,
     /// Battery, panels and loads (`None`: no power model, `battery_level` not published).
     pub power: Option<PowerParams>,
+    /// Period of the slow environment models (field, density, Sun) \[s\]: a whole number of
+    /// steps; a period at or below `dt_s` evaluates them every step (default
+    /// [`DEFAULT_ENVIRONMENT_UPDATE_PERIOD_S`]). See the crate documentation for the
+    /// interpolation and its error.
+    pub environment_update_period_s: f64,
 }
+
+/// Default period of the slow environment models \[s\] (crate documentation: |ΔB| ≤ 5 nT,
+/// |Δρ|/ρ ≤ 1e-4 at this period).
+pub const DEFAULT_ENVIRONMENT_UPDATE_PERIOD_S: f64 = 10.0;
 
 /// What the flight software asks of the hardware at the end of a step (thesis table 9: sensor
 /// flags, magnetometer choice, deployment flags; actuators off in low power). Applied by
@@ -307,6 +338,32 @@ struct EnvironmentSample {
     density_kg_m3: f64,
 }
 
+/// The slow part of the environment (time and orbit position only), evaluated at the nodes.
+#[derive(Debug, Clone, Copy)]
+struct SlowSample {
+    /// Unit vector to the Sun, GCI.
+    sun_gci: Vector3<f64>,
+    sun_distance_m: f64,
+    b_gci_t: Vector3<f64>,
+    density_kg_m3: f64,
+}
+
+impl SlowSample {
+    /// `self + (next − self) w`, the Sun direction renormalised; `self` exactly at `w = 0`.
+    fn lerp(&self, next: &SlowSample, w: f64) -> SlowSample {
+        if w == 0.0 {
+            return *self;
+        }
+        let sun = self.sun_gci + (next.sun_gci - self.sun_gci) * w;
+        SlowSample {
+            sun_gci: sun / sun.norm(),
+            sun_distance_m: self.sun_distance_m + (next.sun_distance_m - self.sun_distance_m) * w,
+            b_gci_t: self.b_gci_t + (next.b_gci_t - self.b_gci_t) * w,
+            density_kg_m3: self.density_kg_m3 + (next.density_kg_m3 - self.density_kg_m3) * w,
+        }
+    }
+}
+
 struct MountedWheel {
     hardware: WheelHardware,
     driver: WheelDriver,
@@ -335,6 +392,10 @@ pub struct Plant {
     /// Torques of the last `advance`, for the truth record: gg, aero, srp, mtq.
     last_torques: [Vector3<f64>; 4],
     env: Option<(u64, EnvironmentSample)>,
+    /// Steps between two nodes of the slow models (1: every step).
+    slow_period_steps: u64,
+    /// Nodes `m` and `m + 1` of the slow models, with `m`.
+    slow_nodes: Option<(u64, SlowSample, SlowSample)>,
     battery: Option<Battery>,
     /// Failed devices, sorted.
     failed: Vec<Device>,
@@ -343,6 +404,27 @@ pub struct Plant {
     deploy_faults: Vec<Deployable>,
     wheels_powered: bool,
     last_power: PowerSample,
+}
+
+/// Steps per node of the slow environment models: `period_s / dt_s`, a whole number ≥ 1
+/// (a period at or below one step means every step).
+fn slow_period_steps(period_s: f64, dt_s: f64) -> Result<u64, PlantError> {
+    const FIELD: &str = "environment.update_period_s";
+    if !(period_s.is_finite() && period_s >= 0.0) {
+        return Err(config(FIELD, "expected a finite period >= 0 s"));
+    }
+    if period_s <= dt_s {
+        return Ok(1);
+    }
+    let ratio = period_s / dt_s;
+    let steps = ratio.round();
+    if (ratio - steps).abs() > 1e-9 * ratio || steps > 1e9 {
+        return Err(config(
+            FIELD,
+            format!("{period_s} s is not a whole number of {dt_s} s steps"),
+        ));
+    }
+    Ok(steps as u64)
 }
 
 fn config(field: &str, message: impl std::fmt::Display) -> PlantError {
@@ -414,6 +496,7 @@ impl Plant {
             .map(|p| StarTracker::new(p, seed, "star_tracker"))
             .transpose()
             .map_err(|e| build("sensors.star_tracker", e))?;
+        let slow_period_steps = slow_period_steps(setup.environment_update_period_s, setup.dt_s)?;
         let deployed = setup.deployed;
         let mut plant = Self {
             step: 0,
@@ -432,6 +515,8 @@ impl Plant {
             torquers_active: false,
             last_torques: [Vector3::zeros(); 4],
             env: None,
+            slow_period_steps,
+            slow_nodes: None,
             battery: None,
             failed: Vec::new(),
             outer_mag_deployed: deployed,
@@ -711,19 +796,13 @@ impl Plant {
         self.deployed
     }
 
-    fn environment(&mut self) -> Result<EnvironmentSample, PlantError> {
-        if let Some((step, env)) = self.env
-            && step == self.step
-        {
-            return Ok(env);
-        }
-        let k = self.step;
-        let t = self.sim_time();
+    /// The slow models evaluated at step `k` (full rate: no interpolation).
+    fn slow_sample(&self, k: u64) -> Result<SlowSample, PlantError> {
+        let t = SimTime::from_nanos(self.step_nanos(k));
         let state = self.setup.orbit.state_at(t);
         let epoch = self.setup.orbit.epoch_at(t);
         let gmst = gmst_rad(&epoch);
         let sun = sun_gci(&epoch);
-        let shadow = eclipse(&state.r_gci_m, &sun, &self.setup.eclipse);
         let r_ecef = frames::gci_to_ecef_position(&state.r_gci_m, gmst);
         let b_ecef = self
             .magnetic
@@ -753,14 +832,64 @@ impl Plant {
         } else {
             0.0
         };
+        Ok(SlowSample {
+            sun_gci: sun.unit_gci,
+            sun_distance_m: sun.distance_m,
+            b_gci_t: b_gci,
+            density_kg_m3,
+        })
+    }
+
+    /// The slow models at step `k`: evaluated (period of one step) or interpolated between the
+    /// nodes around `k` (see the crate documentation).
+    fn slow_at(&mut self, k: u64) -> Result<SlowSample, PlantError> {
+        let period = self.slow_period_steps;
+        if period <= 1 {
+            return self.slow_sample(k);
+        }
+        let m = k / period;
+        let nodes = match self.slow_nodes {
+            Some(n) if n.0 == m => n,
+            Some((prev, _, next)) if prev + 1 == m => {
+                (m, next, self.slow_sample((m + 1) * period)?)
+            }
+            _ => (
+                m,
+                self.slow_sample(m * period)?,
+                self.slow_sample((m + 1) * period)?,
+            ),
+        };
+        self.slow_nodes = Some(nodes);
+        let w = (k - m * period) as f64 / period as f64;
+        Ok(nodes.1.lerp(&nodes.2, w))
+    }
+
+    fn environment(&mut self) -> Result<EnvironmentSample, PlantError> {
+        if let Some((step, env)) = self.env
+            && step == self.step
+        {
+            return Ok(env);
+        }
+        let k = self.step;
+        let state = self.setup.orbit.state_at(self.sim_time());
+        let slow = self.slow_at(k)?;
+        let sun = SunPosition {
+            unit_gci: slow.sun_gci,
+            distance_m: slow.sun_distance_m,
+            // Not read by the eclipse test.
+            ecliptic_longitude_rad: f64::NAN,
+            right_ascension_rad: f64::NAN,
+            declination_rad: f64::NAN,
+        };
+        let shadow = eclipse(&state.r_gci_m, &sun, &self.setup.eclipse);
         let env = EnvironmentSample {
             r_gci_m: state.r_gci_m,
             v_gci_m_s: state.v_gci_m_s,
-            sun_gci: sun.unit_gci,
-            sun_distance_m: sun.distance_m,
+            sun_gci: slow.sun_gci,
+            sun_distance_m: slow.sun_distance_m,
             in_eclipse: shadow.eclipse,
-            b_gci_t: b_gci,
-            density_kg_m3,
+            b_gci_t: slow.b_gci_t,
+            density_kg_m3: slow.density_kg_m3,
         };
         self.env = Some((k, env));
         Ok(env)
@@ -812,20 +941,19 @@ impl Plant {
         if let Some(s) = &mut self.sun_sensor {
             let a = albedo(&env.r_gci_m, &env.sun_gci, &self.setup.albedo)
                 .map_err(|e| sensor_err("albedo")(&e))?;
-            let sources: Vec<LightSource> = (a.irradiance_ratio > 0.0)
-                .then(|| LightSource {
-                    direction_b: Unit::new_normalize(to_body(&q, &a.direction_to_source)),
-                    irradiance_rel: a.irradiance_ratio,
-                })
-                .into_iter()
-                .collect();
+            // At most one source (the Earth's albedo), on the stack: no allocation per step.
+            let albedo_source = (a.irradiance_ratio > 0.0).then(|| LightSource {
+                direction_b: Unit::new_normalize(to_body(&q, &a.direction_to_source)),
+                irradiance_rel: a.irradiance_ratio,
+            });
+            let sources = albedo_source.as_slice();
             let au = adcs_environment::constants::AU_M / env.sun_distance_m;
             let reading = s
                 .measure(&SunSensorInputs {
                     sun_dir_b: sun_b,
                     sun_irradiance_rel: au * au,
                     in_eclipse: env.in_eclipse,
-                    albedo: &sources,
+                    albedo: sources,
                 })
                 .map_err(|e| sensor_err("sun_sensor")(&e))?;
             if let Some(r) = reading

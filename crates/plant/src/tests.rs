@@ -48,6 +48,7 @@ fn setup(disturbances: DisturbanceSwitches, seed: u64) -> PlantSetup {
         albedo: AlbedoParams::default(),
         eclipse: EclipseParams::default(),
         power: None,
+        environment_update_period_s: DEFAULT_ENVIRONMENT_UPDATE_PERIOD_S,
     }
 }
 
@@ -295,4 +296,66 @@ fn failed_devices_give_nothing_and_deployment_faults_hold() {
     plant.advance(&[], None).unwrap();
     let (frame, _, _) = plant.sense().unwrap();
     assert_ne!(frame.status & SensorFrame::STATUS_STAR_TRACKER, 0);
+}
+
+/// Largest errors of the interpolated slow models against the full-rate models at every step
+/// of three orbits of the 36-h mission (its first, one 12 h and one 27 h later):
+/// (|ΔB| \[T\], |Δρ|/ρ, Sun direction \[rad\]).
+fn slow_environment_errors(period_s: f64) -> (f64, f64, f64) {
+    let mut s = setup(DisturbanceSwitches::default(), 1);
+    s.environment_update_period_s = period_s;
+    let mut slow = Plant::new(s.clone()).unwrap();
+    s.environment_update_period_s = 1.0;
+    let full = Plant::new(s).unwrap();
+    assert_eq!(
+        (slow.slow_period_steps, full.slow_period_steps),
+        (period_s as u64, 1)
+    );
+    let steps = slow.setup.orbit.period_s().ceil() as u64;
+    let (mut db, mut drho, mut dsun) = (0.0_f64, 0.0_f64, 0.0_f64);
+    for k in [0, 43_200, 97_200]
+        .into_iter()
+        .flat_map(|k0| k0..=k0 + steps)
+    {
+        let a = slow.slow_at(k).unwrap();
+        let b = full.slow_sample(k).unwrap();
+        db = db.max((a.b_gci_t - b.b_gci_t).norm());
+        drho = drho.max(((a.density_kg_m3 - b.density_kg_m3) / b.density_kg_m3).abs());
+        dsun = dsun.max(a.sun_gci.cross(&b.sun_gci).norm());
+        if k % slow.slow_period_steps == 0 {
+            // At a node the sample is the full-rate sample, bit for bit.
+            assert_eq!(a.b_gci_t, b.b_gci_t);
+            assert_eq!(a.density_kg_m3, b.density_kg_m3);
+        }
+    }
+    (db, drho, dsun)
+}
+
+#[test]
+fn slow_environment_at_10_s_stays_within_its_stated_error() {
+    // The bounds of the crate documentation at the default period.
+    let (db, drho, dsun) = slow_environment_errors(DEFAULT_ENVIRONMENT_UPDATE_PERIOD_S);
+    eprintln!(
+        "P = 10 s: |ΔB| = {:.3} nT, Δρ/ρ = {drho:.2e}, Sun {dsun:.2e} rad",
+        db * 1e9
+    );
+    assert!(db <= 5e-9, "|ΔB| = {db} T");
+    assert!(drho <= 1e-4, "Δρ/ρ = {drho}");
+    assert!(dsun <= 1e-12, "Sun direction {dsun} rad");
+    // The error is the interpolation's, P²/8 |f''|: a period three times longer gives about
+    // nine times the field error (the check that the comparison sees the interpolation at all).
+    let (db30, _, _) = slow_environment_errors(30.0);
+    eprintln!("P = 30 s: |ΔB| = {:.3} nT", db30 * 1e9);
+    assert!(db30 > 5.0 * db && db30 < 13.0 * db, "{db30} vs {db}");
+}
+
+#[test]
+fn the_environment_period_must_be_whole_steps() {
+    let mut s = setup(NO_DISTURBANCES, 1);
+    s.environment_update_period_s = 2.5;
+    assert!(Plant::new(s.clone()).is_err());
+    s.environment_update_period_s = f64::NAN;
+    assert!(Plant::new(s.clone()).is_err());
+    s.environment_update_period_s = 0.0;
+    assert_eq!(Plant::new(s).unwrap().slow_period_steps, 1);
 }

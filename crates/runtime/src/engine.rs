@@ -89,6 +89,11 @@ pub struct Engine {
     last_dipole: Option<DipoleCommand>,
     /// `WheelStatus(k−1)`, id order: the registry of present wheels for the `registry` law.
     last_status: Vec<WheelStatus>,
+    /// Buffers reused every step (no allocation in the step loop): this step's commands and
+    /// status, and the registry read from `last_status`.
+    commands: Vec<WheelCommand>,
+    status: Vec<WheelStatus>,
+    registry: Vec<(u32, [f64; 3])>,
 }
 
 impl Engine {
@@ -111,6 +116,9 @@ impl Engine {
             last_modes: None,
             last_dipole: None,
             last_status: Vec::new(),
+            commands: Vec::new(),
+            status: Vec::new(),
+            registry: Vec::new(),
         };
         for spec in &scenario.devices.wheels {
             engine.start_wheel_node(spec)?;
@@ -150,23 +158,21 @@ impl Engine {
             self.last_dipole.as_ref(),
         )?;
         let modes = self.modes.step(k, &sensors, &attitude);
-        let mut commands = Vec::with_capacity(self.wheels.len());
-        let mut status = Vec::with_capacity(self.wheels.len());
-        let registry: Vec<(u32, [f64; 3])> = self
-            .last_status
-            .iter()
-            .map(|s| (s.wheel_id, s.axis_b))
-            .collect();
+        self.commands.clear();
+        self.status.clear();
+        self.registry.clear();
+        self.registry
+            .extend(self.last_status.iter().map(|s| (s.wheel_id, s.axis_b)));
         for wheel in &mut self.wheels {
             let own = telemetry.iter().find(|t| t.wheel_id == wheel.id());
             let (command, report) =
-                wheel.step_with_registry(k, &attitude, own, &modes, Some(&registry));
-            commands.push(command);
-            status.push(report);
+                wheel.step_with_registry(k, &attitude, own, &modes, Some(&self.registry));
+            self.commands.push(command);
+            self.status.push(report);
         }
-        let dipole = self.mtq.step(k, &sensors, &attitude, &status, &modes);
+        let dipole = self.mtq.step(k, &sensors, &attitude, &self.status, &modes);
         self.plant.apply_modes(&modes)?;
-        self.plant.advance(&commands, &dipole)?;
+        self.plant.advance(&self.commands, &dipole)?;
         observer
             .on_step(&StepMessages {
                 step: k,
@@ -175,15 +181,16 @@ impl Engine {
                 attitude: &attitude,
                 modes: &modes,
                 wheel_telemetry: &telemetry,
-                wheel_commands: &commands,
-                wheel_status: &status,
+                wheel_commands: &self.commands,
+                wheel_status: &self.status,
                 dipole: &dipole,
                 membership: &events.membership,
             })
             .map_err(RunError::Step)?;
         self.last_modes = Some(modes);
         self.last_dipole = Some(dipole);
-        self.last_status = status;
+        // This step's status is the next step's registry; the old buffer is reused.
+        std::mem::swap(&mut self.last_status, &mut self.status);
         Ok(())
     }
 

@@ -2,6 +2,7 @@
 //! nodes in one process, and run summaries.
 
 pub mod engine;
+pub mod fp;
 pub mod lifecycle;
 pub mod mission;
 pub mod recorder;

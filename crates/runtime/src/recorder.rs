@@ -1,8 +1,12 @@
 //! MCAP recording of every bus message, every membership change and the run's metadata.
 //!
-//! Each message type is one channel per instance (`/wheel/3/command`, …) with a `jsonschema`
-//! schema derived from the message's fields and `json` messages, so Foxglove and the `mcap`
-//! CLI can open and plot the file. Chunks are zstd-compressed; a chunk is closed every
+//! Each message type is one channel per instance (`/wheel/3/command`, …). Bus messages are ROS 2
+//! CDR (`message_encoding = "cdr"`, see [`adcs_messages::cdr`]) with a `ros2msg` schema
+//! generated from the message's field list, so Foxglove decodes and plots every field; the
+//! encoding is a copy of the `#[repr(C)]` struct behind a 4-byte header, and every `f64` keeps its
+//! bits. The schema name is the message's versioned type name and the channel metadata holds its
+//! layout hash, which readers check. The views and the node log are JSON (Foxglove's well-known
+//! JSON schemas). Chunks are compressed ([`COMPRESSION`]); a chunk is closed every
 //! [`CHUNK_BYTES`], so a recorder killed mid-run leaves a file readable up to its last complete
 //! chunk.
 //!
@@ -17,10 +21,16 @@
 //!
 //! # Size
 //! The bus messages are full-precision `f64`s of noisy signals at every step: they are what
-//! bit-exact replay needs, and they set the size (about 4 MB per simulated hour with four wheels
-//! at 1 s; see `docs/recordings.md`). Message index records are kept (16 bytes per message, a
-//! fifth of the file): indexed readers (Foxglove, the Python `mcap` reader) find messages
-//! through them and see none without.
+//! bit-exact replay needs, and they set the size (see `docs/recordings.md` for the figures).
+//! Message index records are kept (16 bytes per message, outside the compressed chunks):
+//! indexed readers (Foxglove, the Python `mcap` reader) find messages through them and see none
+//! without.
+//!
+//! # Memory
+//! The writer holds one chunk (at most [`CHUNK_BYTES`] before compression), its message index,
+//! and one chunk index entry per closed chunk (≈ 100 bytes per [`CHUNK_BYTES`] written); the
+//! encoding reuses one buffer. Compression runs on the recording thread
+//! ([`COMPRESSION_THREADS`] = 0): a zstd worker pool would hold several MB of job buffers.
 
 use crate::engine::{Observer, StepMessages};
 use crate::lifecycle::{NodeEvent, NodeLog};
@@ -28,9 +38,8 @@ use crate::replay::{META_SCENARIO, META_SCENARIO_TOML, META_SEED};
 use crate::scenario::Scenario;
 use crate::views::{self, ViewContext};
 use adcs_environment::Epoch;
-use adcs_messages::BusMessage;
-use serde::Serialize;
-use serde_json::{Map, Value, json};
+use adcs_messages::CdrMessage;
+use serde_json::{Value, json};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
@@ -38,9 +47,71 @@ use std::path::Path;
 
 /// Uncompressed bytes per chunk.
 pub const CHUNK_BYTES: u64 = 1 << 20;
+/// Chunk compression.
+pub const COMPRESSION: mcap::Compression = mcap::Compression::Zstd;
+/// zstd level 1: on our recordings both smaller (−6 %) and faster (−30 % time) than the
+/// library's default level 3; lz4 is +21 % larger for no gain in speed (`docs/recordings.md`).
+pub const COMPRESSION_LEVEL: u32 = 1;
+/// zstd worker threads (0: compress on the recording thread).
+pub const COMPRESSION_THREADS: u32 = 0;
 
-/// What a scene shows: wings deployed, and `(id, axis, node on the bus)` of every wheel seen.
-type SceneState = (bool, Vec<(u32, [f64; 3], bool)>);
+/// Runs longer than this record their bus messages every [`LONG_RUN_BUS_PERIOD_S`] by default
+/// \[s\] (see [`RecordingSpec`]).
+pub const LONG_RUN_S: f64 = views::LONG_RUN_S;
+/// Default bus-message period of runs longer than [`LONG_RUN_S`] \[s\].
+pub const LONG_RUN_BUS_PERIOD_S: f64 = 10.0;
+/// Metadata key (record `run`) of the number of steps between two recorded bus-message steps.
+pub const META_BUS_EVERY_STEPS: &str = "bus_every_steps";
+
+/// `[recording]` of a scenario: how often the recorder writes.
+///
+/// Bit-exact replay ([`crate::replay`]) needs the bus messages of every step; a run of 36 h at
+/// 1 s holds 1.5 million of them, whose noisy full-precision `f64`s and 16-byte index entries do
+/// not compress below about 80 MB per simulated day (`docs/recordings.md`). So runs longer than
+/// [`LONG_RUN_S`] record the bus messages of every [`LONG_RUN_BUS_PERIOD_S`] by default (every
+/// channel, all fields, bit-exact values, at 0.1 Hz: plots and reports work, replay refuses), and
+/// `bus_period_s = dt` asks for every step.
+#[derive(Debug, Clone, Default, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordingSpec {
+    /// Simulated time between two recorded steps of the bus messages \[s\], rounded to whole
+    /// steps (absent: every step up to [`LONG_RUN_S`], [`LONG_RUN_BUS_PERIOD_S`] beyond).
+    /// Membership changes and the node log are always written.
+    pub bus_period_s: Option<f64>,
+    /// Simulated time between two views \[s\], rounded to whole steps (absent:
+    /// [`views::default_view_period_s`]).
+    pub view_period_s: Option<f64>,
+}
+
+impl RecordingSpec {
+    /// `(bus, views)` periods in steps for a run of `duration_s` at `dt_s`.
+    ///
+    /// # Errors
+    /// A period that is not a positive finite number.
+    pub fn every_steps(&self, duration_s: f64, dt_s: f64) -> Result<(u64, u64), String> {
+        let steps = |name: &str, period_s: f64| {
+            if !(period_s.is_finite() && period_s > 0.0) {
+                return Err(format!(
+                    "[recording] {name} = {period_s}: expected a positive number of seconds"
+                ));
+            }
+            Ok(((period_s / dt_s).round() as u64).max(1))
+        };
+        let bus_default = if duration_s > LONG_RUN_S {
+            LONG_RUN_BUS_PERIOD_S
+        } else {
+            dt_s
+        };
+        Ok((
+            steps("bus_period_s", self.bus_period_s.unwrap_or(bus_default))?,
+            steps(
+                "view_period_s",
+                self.view_period_s
+                    .unwrap_or_else(|| views::default_view_period_s(duration_s)),
+            )?,
+        ))
+    }
+}
 
 /// Writes a run to MCAP.
 pub struct Recorder {
@@ -54,14 +125,22 @@ pub struct Recorder {
     views: Option<ViewContext>,
     /// Wheel axes seen, `id → (axis, node on the bus)`, for the scene.
     axes: BTreeMap<u32, ([f64; 3], bool)>,
-    /// What the last scene showed: `(deployed, axes)`.
-    last_scene: Option<SceneState>,
+    /// Whether the last scene showed the wings deployed (`None`: no scene yet).
+    scene_deployed: Option<bool>,
     /// Step of the last scene written.
     last_scene_step: u64,
     /// The node lifecycle log written to `/nodes` (see [`crate::lifecycle`]).
     nodes: NodeLog,
     /// Simulation time of the last step recorded \[ns\].
     last_t_ns: i64,
+    /// Bus messages are written at the steps that are multiples of this.
+    bus_every_steps: u64,
+    /// Encoding buffer, reused for every message.
+    buf: Vec<u8>,
+    /// Topic buffer for the per-wheel channels, reused.
+    topic: String,
+    /// View buffer, reused.
+    view: Vec<u8>,
 }
 
 /// The JSON schema of a `/nodes` record ([`NodeEvent`]).
@@ -77,32 +156,6 @@ fn node_event_schema() -> Value {
     })
 }
 
-/// A JSON schema for a message: every field typed from the serialised zero value.
-fn schema_of<T: Serialize + Default>(title: &str) -> Value {
-    fn type_of(v: &Value) -> Value {
-        match v {
-            Value::Array(items) => json!({
-                "type": "array",
-                "items": items.first().map_or(json!({}), type_of),
-            }),
-            Value::Number(n) if n.is_f64() => json!({"type": "number"}),
-            Value::Number(_) => json!({"type": "integer"}),
-            Value::Bool(_) => json!({"type": "boolean"}),
-            Value::String(_) => json!({"type": "string"}),
-            Value::Object(fields) => json!({
-                "type": "object",
-                "properties": fields.iter().map(|(k, v)| (k.clone(), type_of(v))).collect::<Map<_, _>>(),
-            }),
-            Value::Null => json!({}),
-        }
-    }
-    let mut schema = serde_json::to_value(T::default()).map_or(json!({}), |v| type_of(&v));
-    if let Value::Object(o) = &mut schema {
-        o.insert("title".into(), Value::String(title.into()));
-    }
-    schema
-}
-
 impl Recorder {
     /// Creates `path` and writes the header. `start_unix_ns` is the scenario start in Unix
     /// nanoseconds; `metadata` goes into a metadata record (scenario name, seed, …).
@@ -116,7 +169,9 @@ impl Recorder {
     ) -> Result<Self, String> {
         let file = File::create(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let options = mcap::WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
+            .compression(Some(COMPRESSION))
+            .compression_level(COMPRESSION_LEVEL)
+            .compression_threads(COMPRESSION_THREADS)
             .chunk_size(Some(CHUNK_BYTES))
             .profile("adcs");
         let mut writer = options
@@ -135,10 +190,14 @@ impl Recorder {
             start_unix_ns,
             views: None,
             axes: BTreeMap::new(),
-            last_scene: None,
+            scene_deployed: None,
             last_scene_step: 0,
             nodes: NodeLog::new(&[]),
             last_t_ns: 0,
+            bus_every_steps: 1,
+            buf: Vec::with_capacity(1024),
+            topic: String::with_capacity(32),
+            view: Vec::with_capacity(4096),
         })
     }
 
@@ -165,10 +224,18 @@ impl Recorder {
             "adcs_version".to_string(),
             env!("CARGO_PKG_VERSION").to_string(),
         );
-        let start_unix_ns = u64::try_from(unix_ns).unwrap_or(0);
-        let mut recorder = Self::create(path, start_unix_ns, &meta)?;
         let dt_s = scenario.simulation.dt_s;
         let every = |period_s: f64| ((period_s / dt_s).round() as u64).max(1);
+        let (bus_every_steps, view_every_steps) = scenario
+            .recording
+            .every_steps(scenario.simulation.duration_s, dt_s)?;
+        meta.insert(
+            META_BUS_EVERY_STEPS.to_string(),
+            bus_every_steps.to_string(),
+        );
+        let start_unix_ns = u64::try_from(unix_ns).unwrap_or(0);
+        let mut recorder = Self::create(path, start_unix_ns, &meta)?;
+        recorder.bus_every_steps = bus_every_steps;
         let mut wheel_names: Vec<(u32, String)> = scenario
             .devices
             .wheels
@@ -196,7 +263,7 @@ impl Recorder {
         recorder.nodes = NodeLog::new(&initial_wheels);
         recorder.views = Some(ViewContext {
             start_unix_ns,
-            every_steps: every(views::VIEW_PERIOD_S),
+            every_steps: view_every_steps,
             scene_every_steps: every(views::SCENE_PERIOD_S),
             deployed_at_start: scenario.spacecraft.deployed,
             deploy_steps,
@@ -205,7 +272,7 @@ impl Recorder {
         Ok(recorder)
     }
 
-    /// Writes a JSON view message on `topic` with the schema `schema_name` (a Foxglove
+    /// Writes the JSON view in `self.view` on `topic` with the schema `schema_name` (a Foxglove
     /// well-known type or an `adcs.*` one).
     fn write_view(
         &mut self,
@@ -213,11 +280,19 @@ impl Recorder {
         schema_name: &'static str,
         schema: impl FnOnce() -> Value,
         t_ns: i64,
-        msg: &Value,
     ) -> Result<(), String> {
-        let mut msg = msg.clone();
-        views::round_view(&mut msg);
-        self.write_json(topic, schema_name, schema, t_ns, &msg)
+        let view = std::mem::take(&mut self.view);
+        let schema = || schema().to_string().into_bytes();
+        let result = self.write_encoded(
+            topic,
+            (schema_name, "jsonschema", "json"),
+            schema,
+            BTreeMap::new,
+            t_ns,
+            &view,
+        );
+        self.view = view;
+        result
     }
 
     /// Writes a JSON message on `topic` with the schema `schema_name`, exactly as given.
@@ -230,16 +305,25 @@ impl Recorder {
         msg: &Value,
     ) -> Result<(), String> {
         let data = serde_json::to_vec(msg).map_err(|e| e.to_string())?;
-        self.write_encoded(topic, schema_name, schema, BTreeMap::new, t_ns, &data)
+        let schema = || schema().to_string().into_bytes();
+        self.write_encoded(
+            topic,
+            (schema_name, "jsonschema", "json"),
+            schema,
+            BTreeMap::new,
+            t_ns,
+            &data,
+        )
     }
 
-    /// Writes encoded JSON `data` on `topic`, registering the schema `schema_name` and the
-    /// channel (with `channel_meta`) on first use. Every channel of the file goes through here.
+    /// Writes encoded `data` on `topic`, registering the schema `schema_name` (with
+    /// `schema_encoding` and the text `schema`) and the channel (with `message_encoding` and
+    /// `channel_meta`) on first use. Every channel of the file goes through here.
     fn write_encoded(
         &mut self,
         topic: &str,
-        schema_name: &'static str,
-        schema: impl FnOnce() -> Value,
+        (schema_name, schema_encoding, message_encoding): (&'static str, &str, &str),
+        schema: impl FnOnce() -> Vec<u8>,
         channel_meta: impl FnOnce() -> BTreeMap<String, String>,
         t_ns: i64,
         data: &[u8],
@@ -249,7 +333,7 @@ impl Recorder {
             None => {
                 let id = self
                     .writer
-                    .add_schema(schema_name, "jsonschema", schema().to_string().as_bytes())
+                    .add_schema(schema_name, schema_encoding, &schema())
                     .map_err(|e| e.to_string())?;
                 self.schemas.insert(schema_name, id);
                 id
@@ -263,7 +347,7 @@ impl Recorder {
             None => {
                 let id = self
                     .writer
-                    .add_channel(schema_id, topic, "json", &channel_meta())
+                    .add_channel(schema_id, topic, message_encoding, &channel_meta())
                     .map_err(|e| e.to_string())?;
                 self.channels.insert(topic.to_string(), (id, 0));
                 (id, 0)
@@ -285,101 +369,135 @@ impl Recorder {
 
     /// The views of one step (see [`crate::views`]).
     fn write_views(&mut self, m: &StepMessages<'_>) -> Result<(), String> {
-        let Some(ctx) = self.views.clone() else {
+        // Taken out (not cloned) for the step, put back below whatever happens.
+        let Some(ctx) = self.views.take() else {
             return Ok(());
         };
+        let result = self.write_views_with(&ctx, m);
+        self.views = Some(ctx);
+        result
+    }
+
+    fn write_views_with(&mut self, ctx: &ViewContext, m: &StepMessages<'_>) -> Result<(), String> {
         let t = m.sensors.t_ns;
         let unix_ns = self.start_unix_ns.saturating_add_signed(t);
-        // Scene: on every change of deployment or wheel membership, and periodically.
-        for a in self.axes.values_mut() {
-            a.1 = false;
+        // Scene: on every change of deployment or wheel membership, and periodically. The wheels
+        // seen so far keep their axis; those not reporting this step are shown off the bus.
+        let deployed = ctx.deployed(m.step);
+        let mut changed = self.scene_deployed != Some(deployed);
+        for (id, (axis, on)) in &mut self.axes {
+            let now = m.wheel_status.iter().find(|s| s.wheel_id == *id);
+            let (new_axis, new_on) = now.map_or((*axis, false), |s| (s.axis_b, true));
+            if new_axis != *axis || new_on != *on {
+                (*axis, *on) = (new_axis, new_on);
+                changed = true;
+            }
         }
         for s in m.wheel_status {
-            self.axes.insert(s.wheel_id, (s.axis_b, true));
+            if let std::collections::btree_map::Entry::Vacant(e) = self.axes.entry(s.wheel_id) {
+                e.insert((s.axis_b, true));
+                changed = true;
+            }
         }
-        let axes: Vec<(u32, [f64; 3], bool)> = self
-            .axes
-            .iter()
-            .map(|(id, (a, on))| (*id, *a, *on))
-            .collect();
-        let shown = (ctx.deployed(m.step), axes);
         let periodic = m.step >= self.last_scene_step + ctx.scene_every_steps;
-        if self.last_scene.as_ref() != Some(&shown) || periodic {
-            let scene = views::scene(&ctx, m.step, unix_ns, &shown.1);
+        if changed || periodic {
+            let axes: Vec<(u32, [f64; 3], bool)> = self
+                .axes
+                .iter()
+                .map(|(id, (a, on))| (*id, *a, *on))
+                .collect();
+            self.view.clear();
+            views::scene(&mut self.view, ctx, m.step, unix_ns, &axes);
             self.write_view(
                 "/views/scene",
                 "foxglove.SceneUpdate",
                 || views::foxglove_schema("foxglove.SceneUpdate"),
                 t,
-                &scene,
             )?;
-            self.last_scene = Some(shown);
+            self.scene_deployed = Some(deployed);
             self.last_scene_step = m.step;
         }
         if !m.step.is_multiple_of(ctx.every_steps) {
             return Ok(());
         }
-        if let Some(tf) = views::frame_transforms(m, unix_ns) {
+        self.view.clear();
+        if views::frame_transforms(&mut self.view, m, unix_ns) {
             self.write_view(
                 "/views/tf",
                 "foxglove.FrameTransforms",
                 || views::foxglove_schema("foxglove.FrameTransforms"),
                 t,
-                &tf,
             )?;
         }
         let r = nalgebra::Vector3::from(m.truth.r_gci_m);
-        let fix = views::ground_track(&r, unix_ns);
+        self.view.clear();
+        views::ground_track(&mut self.view, &r, unix_ns);
         self.write_view(
             "/views/ground_track",
             "foxglove.LocationFix",
             || views::foxglove_schema("foxglove.LocationFix"),
             t,
-            &fix,
         )?;
         let scanning = m.modes.valid & adcs_messages::ModeState::VALID_MODES != 0
             && m.modes.sub_states.get(views::MISSION_MACHINE) == Some(&views::SAR_SCAN_STATE);
-        if scanning
-            && let Ok(q) = adcs_attitude::from_thesis(m.truth.q_true_bi)
-            && let Some(target) = views::sar_target(&r, &q, unix_ns)
-        {
-            self.write_view(
-                "/views/sar_target",
-                "foxglove.LocationFix",
-                || views::foxglove_schema("foxglove.LocationFix"),
-                t,
-                &target,
-            )?;
+        if scanning && let Ok(q) = adcs_attitude::from_thesis(m.truth.q_true_bi) {
+            self.view.clear();
+            if views::sar_target(&mut self.view, &r, &q, unix_ns) {
+                self.write_view(
+                    "/views/sar_target",
+                    "foxglove.LocationFix",
+                    || views::foxglove_schema("foxglove.LocationFix"),
+                    t,
+                )?;
+            }
         }
-        let plot = views::plot_values(&ctx, m);
+        self.view.clear();
+        views::plot_values(&mut self.view, ctx, m);
         self.write_view(
             "/views/plot",
             "adcs.PlotValues",
             views::plot_values_schema,
             t,
-            &plot,
         )
     }
 
-    fn write<T: BusMessage + Serialize + Default>(
-        &mut self,
-        topic: &str,
-        t_ns: i64,
-        msg: &T,
-    ) -> Result<(), String> {
-        let data = serde_json::to_vec(msg).map_err(|e| e.to_string())?;
-        self.write_encoded(
+    /// Writes a bus message on `topic` in CDR.
+    fn write<T: CdrMessage>(&mut self, topic: &str, t_ns: i64, msg: &T) -> Result<(), String> {
+        let mut buf = std::mem::take(&mut self.buf);
+        buf.clear();
+        msg.encode_cdr(&mut buf);
+        let result = self.write_encoded(
             topic,
-            T::TYPE_NAME,
-            || schema_of::<T>(T::TYPE_NAME),
+            (T::TYPE_NAME, "ros2msg", "cdr"),
+            || T::ros2msg().into_bytes(),
             || {
                 let mut meta = BTreeMap::new();
                 meta.insert("layout_hash".into(), format!("{:016x}", T::LAYOUT_HASH));
                 meta
             },
             t_ns,
-            &data,
-        )
+            &buf,
+        );
+        self.buf = buf;
+        result
+    }
+
+    /// Writes the message of wheel `id` on `/wheel/ID/KIND`.
+    fn write_wheel<T: CdrMessage>(
+        &mut self,
+        id: u32,
+        kind: &str,
+        t_ns: i64,
+        msg: &T,
+    ) -> Result<(), String> {
+        use std::fmt::Write as _;
+        let mut topic = std::mem::take(&mut self.topic);
+        topic.clear();
+        // Writing into a String cannot fail.
+        let _ = write!(topic, "/wheel/{id}/{kind}");
+        let result = self.write(&topic, t_ns, msg);
+        self.topic = topic;
+        result
     }
 
     /// Writes the summary index and closes the file.
@@ -426,20 +544,22 @@ impl Observer for Recorder {
         for e in self.nodes.on_step(m) {
             self.write_node_event(t, &e)?;
         }
-        self.write("/sensors", t, m.sensors)?;
-        self.write("/truth", t, m.truth)?;
-        self.write("/attitude", t, m.attitude)?;
-        self.write("/modes", t, m.modes)?;
-        for w in m.wheel_telemetry {
-            self.write(&format!("/wheel/{}/telemetry", w.wheel_id), t, w)?;
+        if m.step.is_multiple_of(self.bus_every_steps) {
+            self.write("/sensors", t, m.sensors)?;
+            self.write("/truth", t, m.truth)?;
+            self.write("/attitude", t, m.attitude)?;
+            self.write("/modes", t, m.modes)?;
+            for w in m.wheel_telemetry {
+                self.write_wheel(w.wheel_id, "telemetry", t, w)?;
+            }
+            for w in m.wheel_commands {
+                self.write_wheel(w.wheel_id, "command", t, w)?;
+            }
+            for w in m.wheel_status {
+                self.write_wheel(w.wheel_id, "status", t, w)?;
+            }
+            self.write("/dipole", t, m.dipole)?;
         }
-        for w in m.wheel_commands {
-            self.write(&format!("/wheel/{}/command", w.wheel_id), t, w)?;
-        }
-        for w in m.wheel_status {
-            self.write(&format!("/wheel/{}/status", w.wheel_id), t, w)?;
-        }
-        self.write("/dipole", t, m.dipole)?;
         self.write_views(m)
     }
 }
@@ -450,5 +570,209 @@ pub struct Fanout<'a>(pub Vec<&'a mut dyn Observer>);
 impl Observer for Fanout<'_> {
     fn on_step(&mut self, m: &StepMessages<'_>) -> Result<(), String> {
         self.0.iter_mut().try_for_each(|o| o.on_step(m))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::replay::Recording;
+    use adcs_messages::{
+        AttitudeBus, BusMessage, DipoleCommand, ModeState, SensorFrame, Truth, WheelCommand,
+        WheelStatus, WheelTelemetry,
+    };
+
+    fn path(name: &str) -> std::path::PathBuf {
+        std::env::temp_dir().join(format!("adcs-recorder-{}-{name}.mcap", std::process::id()))
+    }
+
+    /// What goes in comes out: every bus message of every step, bit for bit (awkward floats
+    /// included), on `cdr` channels with `ros2msg` schemas and the layout hash.
+    #[test]
+    fn bus_messages_come_back_bit_for_bit_from_cdr() {
+        let p = path("roundtrip");
+        let mut rec = Recorder::create(&p, 1_000, &BTreeMap::new()).unwrap();
+        let mut sent = Vec::new();
+        for k in 0..3u64 {
+            let x = f64::from_bits(0x3ff0_0000_0000_0001 + k);
+            let sensors = SensorFrame {
+                step: k,
+                t_ns: k as i64 * 1_000_000_000,
+                gyro_precise_rad_s: [x, -0.0, 1e-310],
+                valid: 7,
+                ..Default::default()
+            };
+            let truth = Truth {
+                step: k,
+                q_true_bi: [0.0, 0.0, x.sin(), x.cos()],
+                wheel_ids: [3; 16],
+                ..Default::default()
+            };
+            let attitude = AttitudeBus {
+                step: k,
+                epsilon: 1.0 / 3.0,
+                ..Default::default()
+            };
+            let modes = ModeState {
+                step: k,
+                sub_states: [k as u32; 8],
+                ..Default::default()
+            };
+            let telemetry = [WheelTelemetry {
+                step: k,
+                wheel_id: 3,
+                speed_rad_s: -x,
+                ..Default::default()
+            }];
+            let commands = [WheelCommand {
+                step: k,
+                wheel_id: 3,
+                torque_cmd_nm: x * 1e-3,
+                ..Default::default()
+            }];
+            let status = [WheelStatus {
+                step: k,
+                wheel_id: 3,
+                axis_b: [0.0, 0.0, 1.0],
+                ..Default::default()
+            }];
+            let dipole = DipoleCommand {
+                step: k,
+                dipole_am2: [x; 3],
+                ..Default::default()
+            };
+            let m = StepMessages {
+                step: k,
+                sensors: &sensors,
+                truth: &truth,
+                attitude: &attitude,
+                modes: &modes,
+                wheel_telemetry: &telemetry,
+                wheel_commands: &commands,
+                wheel_status: &status,
+                dipole: &dipole,
+                membership: &[],
+            };
+            rec.on_step(&m).unwrap();
+            sent.push((sensors, truth, commands[0]));
+        }
+        rec.finish().unwrap();
+        let back = Recording::read(&p).unwrap();
+        let _ = std::fs::remove_file(&p);
+        assert!(back.truncated.is_none());
+        let info = &back.topics["/wheel/3/command"];
+        assert_eq!(
+            (
+                info.message_encoding.as_str(),
+                info.schema_encoding.as_str()
+            ),
+            ("cdr", "ros2msg")
+        );
+        assert_eq!(info.schema, WheelCommand::TYPE_NAME);
+        assert_eq!(info.count, 3);
+        let steps = back.by_step();
+        for (k, (sensors, truth, command)) in sent.iter().enumerate() {
+            let k = k as u64;
+            let s: SensorFrame = serde_json::from_value(steps["/sensors"][&k].clone()).unwrap();
+            assert_eq!(
+                s.gyro_precise_rad_s.map(f64::to_bits),
+                sensors.gyro_precise_rad_s.map(f64::to_bits)
+            );
+            assert_eq!(s, *sensors);
+            let t: Truth = serde_json::from_value(steps["/truth"][&k].clone()).unwrap();
+            assert_eq!(t, *truth);
+            let c: WheelCommand =
+                serde_json::from_value(steps["/wheel/3/command"][&k].clone()).unwrap();
+            assert_eq!(c.torque_cmd_nm.to_bits(), command.torque_cmd_nm.to_bits());
+        }
+    }
+
+    /// The defaults of `[recording]`, and a recording decimated by `bus_period_s`: the bus
+    /// messages of every third step only, said so in the metadata, and refused by replay.
+    #[test]
+    fn long_runs_and_bus_period_s_decimate_the_bus_messages() {
+        let spec = RecordingSpec::default();
+        assert_eq!(spec.every_steps(3600.0, 1.0), Ok((1, 5)));
+        assert_eq!(spec.every_steps(36.0 * 3600.0, 1.0), Ok((10, 10)));
+        assert_eq!(spec.every_steps(36.0 * 3600.0, 0.5), Ok((20, 20)));
+        let full = RecordingSpec {
+            bus_period_s: Some(1.0),
+            view_period_s: Some(60.0),
+        };
+        assert_eq!(full.every_steps(36.0 * 3600.0, 1.0), Ok((1, 60)));
+        let bad = RecordingSpec {
+            bus_period_s: Some(-1.0),
+            view_period_s: None,
+        };
+        assert!(
+            bad.every_steps(10.0, 1.0)
+                .unwrap_err()
+                .contains("bus_period_s")
+        );
+
+        let text = format!(
+            "{}\n[recording]\nbus_period_s = 3.0\n",
+            crate::ROLL30_SCENARIO
+        );
+        let scenario = Scenario::parse("roll30+recording", &text).unwrap();
+        let p = path("decimated");
+        let mut rec = Recorder::create_for_run(&p, &scenario, "roll30", &text).unwrap();
+        let (sensors, truth) = (SensorFrame::default(), Truth::default());
+        let (attitude, modes) = (AttitudeBus::default(), ModeState::default());
+        for k in 0..7u64 {
+            let sensors = SensorFrame { step: k, ..sensors };
+            let m = StepMessages {
+                step: k,
+                sensors: &sensors,
+                truth: &truth,
+                attitude: &attitude,
+                modes: &modes,
+                wheel_telemetry: &[],
+                wheel_commands: &[],
+                wheel_status: &[],
+                dipole: &DipoleCommand::default(),
+                membership: &[],
+            };
+            rec.on_step(&m).unwrap();
+        }
+        rec.finish().unwrap();
+        let back = Recording::read(&p).unwrap();
+        let _ = std::fs::remove_file(&p);
+        assert_eq!(back.metadata[META_BUS_EVERY_STEPS], "3");
+        let steps: Vec<u64> = back.by_step()["/sensors"].keys().copied().collect();
+        assert_eq!(steps, [0, 3, 6]);
+        let err = crate::replay::replay(&back, &scenario, &crate::replay::NodeSel::Ads, true)
+            .unwrap_err();
+        assert!(err.contains("every 3 steps"), "{err}");
+    }
+
+    /// A CDR channel whose layout hash is not this build's is refused, not misread.
+    #[test]
+    fn a_foreign_layout_hash_is_refused() {
+        let schema = mcap::Schema {
+            id: 1,
+            name: WheelCommand::TYPE_NAME.into(),
+            encoding: "ros2msg".into(),
+            data: std::borrow::Cow::Owned(WheelCommand::ros2msg().into_bytes()),
+        };
+        let mut channel = mcap::Channel {
+            id: 1,
+            topic: "/wheel/1/command".into(),
+            schema: Some(std::sync::Arc::new(schema)),
+            message_encoding: "cdr".into(),
+            metadata: BTreeMap::new(),
+        };
+        let mut data = Vec::new();
+        WheelCommand::default().encode_cdr(&mut data);
+        assert!(
+            crate::replay::message_value(&channel, &data)
+                .unwrap()
+                .is_some()
+        );
+        channel
+            .metadata
+            .insert("layout_hash".into(), "0123456789abcdef".into());
+        let err = crate::replay::message_value(&channel, &data).unwrap_err();
+        assert!(err.contains("layout hash"), "{err}");
     }
 }

@@ -1,7 +1,7 @@
 //! Recordings read back, and one node replayed from them bit for bit (`adcs replay`).
 //!
 //! # What is checked
-//! A recording ([`crate::Recorder`]) holds every bus message of every step as JSON, and the
+//! A recording ([`crate::Recorder`]) holds every bus message of every step, and the
 //! scenario text it ran (metadata `scenario_toml`, with the effective `seed`). [`replay`] rebuilds
 //! one flight-software node from that scenario with the same role code the engine and the node
 //! processes run ([`crate::roles`]), feeds it the recorded inputs of each step in the causal order
@@ -19,6 +19,13 @@
 //! machines) are replayed from the first step of the recording (a wheel from the first step its
 //! node was on the bus), so their state is rebuilt exactly.
 //!
+//! # Encodings read
+//! Bus messages are ROS 2 CDR ([`adcs_messages::cdr`]): decoding is a length-checked copy into
+//! the message struct, exact by construction, after checking the channel's layout hash against
+//! the struct's. Recordings made before CDR hold JSON bus messages; they are still read (below).
+//! Either way a message becomes a `serde_json::Value` of its fields ([`message_value`]), which
+//! the comparisons below walk.
+//!
 //! # Why JSON is exact
 //! `serde_json` writes an `f64` in the shortest form that parses back to the same bits (ryu), and
 //! this crate enables its `float_roundtrip` feature so that parsing is correctly rounded (without
@@ -27,6 +34,9 @@
 //! such an input cannot be replayed and is reported as such.
 //!
 //! # Limitations
+//! - A recording whose bus messages were written every n-th step (`[recording] bus_period_s`,
+//!   the default of runs longer than [`crate::recorder::LONG_RUN_S`]) cannot be replayed: the
+//!   nodes' state needs every step. [`replay`] refuses it, saying so.
 //! - A recording cut short (killed recorder) is replayed up to the last step whose inputs and
 //!   outputs are all present.
 //! - The wheel registry is read from the recorded statuses of step k−1, as the in-process engine
@@ -35,8 +45,8 @@
 use crate::roles::{self, AdsRole, ModesRole, MtqRole, WheelRole};
 use crate::scenario::Scenario;
 use adcs_messages::{
-    AttitudeBus, DipoleCommand, Membership, MembershipChange, ModeState, SensorFrame, Truth,
-    WheelStatus, WheelTelemetry,
+    AttitudeBus, BusMessage, CdrMessage, DipoleCommand, Membership, MembershipChange, ModeState,
+    SensorFrame, Truth, WheelAnnounce, WheelCommand, WheelStatus, WheelTelemetry,
 };
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -156,16 +166,14 @@ impl Recording {
                     count: 0,
                 });
             info.count += 1;
-            if info.message_encoding != "json" || !keep(&topic) {
+            if !keep(&topic) {
                 continue;
             }
-            let value: Value = serde_json::from_slice(&message.data).map_err(|e| {
-                format!(
-                    "{topic}: message {} is not JSON: {e}",
-                    info.count.saturating_sub(1)
-                )
-            })?;
-            rec.messages.push((topic, message.log_time, value));
+            let value = message_value(&message.channel, &message.data)
+                .map_err(|e| format!("{topic}: message {}: {e}", info.count.saturating_sub(1)))?;
+            if let Some(value) = value {
+                rec.messages.push((topic, message.log_time, value));
+            }
         }
         Ok(rec)
     }
@@ -214,6 +222,58 @@ impl Recording {
             }
         }
         out
+    }
+}
+
+/// A CDR message of type `T` as the JSON value of its fields, after checking the channel's
+/// layout hash (when it has one) against `T`'s.
+fn cdr_value<T: CdrMessage + Serialize>(
+    channel: &mcap::Channel<'_>,
+    data: &[u8],
+) -> Result<Value, String> {
+    if let Some(hash) = channel.metadata.get("layout_hash")
+        && *hash != format!("{:016x}", T::LAYOUT_HASH)
+    {
+        return Err(format!(
+            "{} recorded with layout hash {hash}, this build has {:016x} (another field list)",
+            T::TYPE_NAME,
+            T::LAYOUT_HASH
+        ));
+    }
+    let msg = T::decode_cdr(data).map_err(|e| e.to_string())?;
+    serde_json::to_value(msg).map_err(|e| e.to_string())
+}
+
+/// A recorded message as the JSON value of its fields: `json` messages parsed (the views, the
+/// node log, and the bus messages of recordings made before CDR), `cdr` bus messages decoded by
+/// their schema name (the message's versioned type name). `Ok(None)`: an encoding or a CDR
+/// schema this build does not know, skipped.
+///
+/// # Errors
+/// A message that does not decode, or a CDR channel whose layout hash differs from this build's.
+pub fn message_value(channel: &mcap::Channel<'_>, data: &[u8]) -> Result<Option<Value>, String> {
+    match channel.message_encoding.as_str() {
+        "json" => serde_json::from_slice(data)
+            .map(Some)
+            .map_err(|e| format!("not JSON: {e}")),
+        "cdr" => {
+            let name = channel.schema.as_ref().map_or("", |s| s.name.as_str());
+            let value = match name {
+                SensorFrame::TYPE_NAME => cdr_value::<SensorFrame>(channel, data),
+                AttitudeBus::TYPE_NAME => cdr_value::<AttitudeBus>(channel, data),
+                WheelTelemetry::TYPE_NAME => cdr_value::<WheelTelemetry>(channel, data),
+                WheelCommand::TYPE_NAME => cdr_value::<WheelCommand>(channel, data),
+                WheelStatus::TYPE_NAME => cdr_value::<WheelStatus>(channel, data),
+                WheelAnnounce::TYPE_NAME => cdr_value::<WheelAnnounce>(channel, data),
+                DipoleCommand::TYPE_NAME => cdr_value::<DipoleCommand>(channel, data),
+                ModeState::TYPE_NAME => cdr_value::<ModeState>(channel, data),
+                Truth::TYPE_NAME => cdr_value::<Truth>(channel, data),
+                Membership::TYPE_NAME => cdr_value::<Membership>(channel, data),
+                _ => return Ok(None),
+            };
+            value.map(Some)
+        }
+        _ => Ok(None),
     }
 }
 
@@ -496,6 +556,18 @@ pub fn replay(
     node: &NodeSel,
     stop_at_first: bool,
 ) -> Result<ReplayReport, String> {
+    if let Some(every) = rec.metadata.get(crate::recorder::META_BUS_EVERY_STEPS)
+        && every != "1"
+    {
+        return Err(format!(
+            "the bus messages were recorded every {every} steps ([recording] bus_period_s; runs \
+             longer than {} h default to {} s): replay needs every step; run again with \
+             `[recording] bus_period_s = {}` (the step)",
+            crate::recorder::LONG_RUN_S / 3600.0,
+            crate::recorder::LONG_RUN_BUS_PERIOD_S,
+            scenario.simulation.dt_s
+        ));
+    }
     let steps = Steps {
         by_step: rec.by_step(),
     };

@@ -806,6 +806,10 @@ pub struct WheelRole {
     id: u32,
     name: String,
     node: WheelNode,
+    /// Whether the law is [`adcs_fsw::wheel::DistributionLaw::Registry`].
+    uses_registry: bool,
+    /// Whether the node has computed a step (a node's first step hears no registry).
+    stepped: bool,
 }
 
 impl WheelRole {
@@ -820,7 +824,14 @@ impl WheelRole {
             id: spec.id,
             name: spec.name.clone(),
             node,
+            uses_registry: spec.distribution == adcs_fsw::wheel::DistributionLaw::Registry,
+            stepped: false,
         })
+    }
+
+    /// Whether this wheel's law reads the registry of present wheels (the others' `WheelStatus`).
+    pub fn uses_registry(&self) -> bool {
+        self.uses_registry
     }
 
     /// Wheel id.
@@ -847,6 +858,12 @@ impl WheelRole {
 
     /// [`Self::step`] with the registry of present wheels, `(id, axis)` sorted by id, read from
     /// the previous step's `WheelStatus` messages (used by the `registry` distribution law only).
+    ///
+    /// A node's first step (step 0, or the step it joins at) ignores `registry`: it has heard
+    /// no status yet. In one process the engine could hand it the previous step's list, but a
+    /// wheel process started at its join step subscribes after those statuses were sent, so the
+    /// rule is what makes both transports compute the same (it falls back to the dot law for
+    /// that one step).
     pub fn step_with_registry(
         &mut self,
         k: u64,
@@ -855,6 +872,12 @@ impl WheelRole {
         modes: &ModeState,
         registry: Option<&[adcs_fsw::wheel::RegistryEntry]>,
     ) -> (WheelCommand, WheelStatus) {
+        let registry = if self.stepped {
+            registry
+        } else {
+            registry.map(|_| &[][..])
+        };
+        self.stepped = true;
         let out = self.node.step(
             k,
             &WheelInputs {

@@ -163,6 +163,10 @@ pub struct EnvironmentSpec {
     pub disturbances: DisturbanceSwitches,
     /// Mean Earth reflectance for the albedo seen by the sun sensor.
     pub albedo_reflectance: f64,
+    /// Period \[s\] at which the plant evaluates the slow models (geomagnetic field,
+    /// NRLMSISE-00 density, Sun ephemeris), interpolating between (a whole number of steps;
+    /// `dt_s` or less: every step). Error bounds in `adcs_plant`'s documentation.
+    pub update_period_s: f64,
 }
 
 impl Default for EnvironmentSpec {
@@ -172,6 +176,7 @@ impl Default for EnvironmentSpec {
             space_weather: SpaceWeather::default(),
             disturbances: DisturbanceSwitches::default(),
             albedo_reflectance: AlbedoParams::default().mean_reflectance,
+            update_period_s: adcs_plant::DEFAULT_ENVIRONMENT_UPDATE_PERIOD_S,
         }
     }
 }
@@ -480,6 +485,10 @@ pub struct Scenario {
     /// `adcs-montecarlo`; a single run ignores it.
     #[serde(default)]
     pub montecarlo: Option<toml::Table>,
+    /// `[recording]`: how often the recorder writes the bus messages and the views (absent:
+    /// the defaults of [`crate::recorder::RecordingSpec`]).
+    #[serde(default)]
+    pub recording: crate::recorder::RecordingSpec,
 }
 
 /// The 30° roll of thesis figs 50–51 (`scenarios/roll30.toml`), embedded for tests and examples.
@@ -813,6 +822,7 @@ impl Scenario {
             },
             eclipse: EclipseParams::default(),
             power: self.power.clone(),
+            environment_update_period_s: self.environment.update_period_s,
         })
     }
 }

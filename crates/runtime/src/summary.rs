@@ -73,6 +73,8 @@ pub struct Metrics {
     pub mode_transitions: Vec<(u64, u32, u32)>,
     /// Mode-manager and power record of every step (the full mode manager only, else empty).
     pub mission: Vec<crate::mission::MissionSample>,
+    /// Main mode of the last sample written out by [`Metrics::drain_exact`].
+    last_main_mode: Option<u32>,
 }
 
 /// Attitude relative to LVLH as 1-2-3 Euler angles (roll, pitch, yaw) \[rad\] (eq. 141), from the
@@ -111,11 +113,15 @@ impl Observer for Metrics {
         let estimation = (a.valid & AttitudeBus::VALID_ESTIMATE != 0)
             .then(|| angle_to(a.q_est_bi))
             .flatten();
-        if let Some(last) = self.samples.last()
-            && last.main_mode != m.modes.main_mode
+        if let Some(last) = self
+            .samples
+            .last()
+            .map(|s| s.main_mode)
+            .or(self.last_main_mode)
+            && last != m.modes.main_mode
         {
             self.mode_transitions
-                .push((m.step, last.main_mode, m.modes.main_mode));
+                .push((m.step, last, m.modes.main_mode));
         }
         self.samples.push(Sample {
             t_s: t.t_ns as f64 * 1e-9,
@@ -161,17 +167,28 @@ impl Metrics {
         })
     }
 
-    /// An exact text form of the metrics, for handing them from the recorder process to the
-    /// launcher: one line per sample (`S`), membership change (`M`) and mode transition (`T`),
-    /// every `f64` as the 16 hex digits of its IEEE-754 bits (`-` for an absent value), so
-    /// [`Metrics::from_exact_text`] restores the very same bits.
-    pub fn to_exact_text(&self) -> String {
+    /// Writes the exact text form of the samples collected so far (`S` lines, and `X` lines of
+    /// the mission records) and forgets them, so a long run's recorder process holds no more
+    /// than the steps since the last call. [`Metrics::finish_exact`] writes the rest.
+    ///
+    /// The exact text form hands the metrics from the recorder process to the launcher: one
+    /// line per sample (`S`), mission record (`X`), membership change (`M`) and mode transition
+    /// (`T`), every `f64` as the 16 hex digits of its IEEE-754 bits (`-` for an absent value),
+    /// so [`Metrics::read_exact`] restores the very same bits. Lines of one kind keep their
+    /// order; kinds may interleave.
+    ///
+    /// # Errors
+    /// The writer's.
+    pub fn drain_exact(&mut self, w: &mut impl std::io::Write) -> std::io::Result<()> {
         let f = |v: f64| format!("{:016x}", v.to_bits());
         let o = |v: Option<f64>| v.map_or("-".to_string(), f);
-        let mut out = String::new();
-        for s in &self.samples {
-            out.push_str(&format!(
-                "S {} {} {} {} {} {} {} {} {} {} {}\n",
+        if let Some(last) = self.samples.last() {
+            self.last_main_mode = Some(last.main_mode);
+        }
+        for s in self.samples.drain(..) {
+            writeln!(
+                w,
+                "S {} {} {} {} {} {} {} {} {} {} {}",
                 f(s.t_s),
                 f(s.euler123_lvlh_deg[0]),
                 f(s.euler123_lvlh_deg[1]),
@@ -183,38 +200,55 @@ impl Metrics {
                 s.main_mode,
                 s.sensors_valid,
                 s.eclipse
-            ));
+            )?;
         }
-        for m in &self.membership {
-            out.push_str(&format!(
-                "M {} {} {} {}\n",
-                m.step, m.wheel_id, m.change, m.name
-            ));
-        }
-        for (step, from, to) in &self.mode_transitions {
-            out.push_str(&format!("T {step} {from} {to}\n"));
-        }
-        for x in &self.mission {
+        for x in self.mission.drain(..) {
             let s = x.sub_states.map(|v| v.to_string()).join(" ");
-            out.push_str(&format!(
-                "X {} {s} {} {} {}\n",
+            writeln!(
+                w,
+                "X {} {s} {} {} {}",
                 x.flags,
                 x.fired,
                 f(x.battery_level),
                 x.status
-            ));
+            )?;
         }
-        out
+        Ok(())
     }
 
-    /// Parses [`Metrics::to_exact_text`].
+    /// [`Metrics::drain_exact`], then the membership changes and mode transitions.
     ///
     /// # Errors
-    /// A malformed line, named by its number and what was expected.
-    pub fn from_exact_text(text: &str) -> Result<Self, String> {
+    /// The writer's.
+    pub fn finish_exact(&mut self, w: &mut impl std::io::Write) -> std::io::Result<()> {
+        self.drain_exact(w)?;
+        for m in &self.membership {
+            writeln!(w, "M {} {} {} {}", m.step, m.wheel_id, m.change, m.name)?;
+        }
+        for (step, from, to) in &self.mode_transitions {
+            writeln!(w, "T {step} {from} {to}")?;
+        }
+        Ok(())
+    }
+
+    /// Parses the exact text form from a file or any reader, a line at a time.
+    ///
+    /// # Errors
+    /// An unreadable or malformed line, named by its number and what was expected.
+    pub fn read_exact(reader: impl std::io::BufRead) -> Result<Self, String> {
         let mut m = Metrics::default();
-        for (i, line) in text.lines().enumerate() {
-            let bad = |what: &str| format!("metrics line {}: expected {what}: {line:?}", i + 1);
+        for (i, line) in reader.lines().enumerate() {
+            let line = line.map_err(|e| format!("metrics line {}: {e}", i + 1))?;
+            m.parse_exact_line(i + 1, &line)?;
+        }
+        Ok(m)
+    }
+
+    /// Parses line `number` of the exact text form into `self`.
+    fn parse_exact_line(&mut self, number: usize, line: &str) -> Result<(), String> {
+        let m = self;
+        {
+            let bad = |what: &str| format!("metrics line {number}: expected {what}: {line:?}");
             let f = |t: &str| {
                 u64::from_str_radix(t, 16)
                     .map(f64::from_bits)
@@ -268,7 +302,7 @@ impl Metrics {
                 }
             }
         }
-        Ok(m)
+        Ok(())
     }
 
     /// The time series as CSV.
@@ -428,7 +462,20 @@ mod tests {
             change: "left".into(),
         });
         m.mode_transitions.push((12, 1, 2));
-        let back = Metrics::from_exact_text(&m.to_exact_text()).unwrap();
+        let mut text = Vec::new();
+        let mut sent = Metrics {
+            samples: m.samples.clone(),
+            membership: m.membership.clone(),
+            mode_transitions: m.mode_transitions.clone(),
+            ..Metrics::default()
+        };
+        // In two parts, as the recorder process streams it.
+        let rest = sent.samples.split_off(2);
+        sent.drain_exact(&mut text).unwrap();
+        assert!(sent.samples.is_empty());
+        sent.samples = rest;
+        sent.finish_exact(&mut text).unwrap();
+        let back = Metrics::read_exact(&text[..]).unwrap();
         assert_eq!(back.samples.len(), m.samples.len());
         let bits = |s: &Sample| {
             let mut v = vec![s.t_s.to_bits(), s.rate_deg_s.to_bits(), s.epsilon.to_bits()];
@@ -447,7 +494,7 @@ mod tests {
         assert_eq!(back.membership, m.membership);
         assert_eq!(back.mode_transitions, m.mode_transitions);
         assert_eq!(back.to_csv(), m.to_csv());
-        let err = Metrics::from_exact_text("S 1 2").unwrap_err();
+        let err = Metrics::read_exact(&b"S 1 2"[..]).unwrap_err();
         assert!(err.contains("metrics line 1"), "{err}");
     }
 }

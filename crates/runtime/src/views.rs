@@ -12,8 +12,15 @@
 //!
 //! Foxglove recognises a well-known schema by its name with `jsonschema` encoding; the schema
 //! texts here list the fields Foxglove's documentation gives for each type (checked in a test).
-//! Views are written every [`VIEW_PERIOD_S`] of simulated time (the raw bus messages stay at
-//! every step): enough to watch a manoeuvre, and it keeps the views under 10 % of the file.
+//! Views are written every [`VIEW_PERIOD_S`] of simulated time by default (the raw bus messages
+//! stay at every step): enough to watch a manoeuvre. Runs longer than [`LONG_RUN_S`] write them
+//! every [`LONG_RUN_VIEW_PERIOD_S`] (`[recording] view_period_s` chooses any period): they are
+//! derived for display, never replayed, and an orbit of 95 min is still drawn with 570 points.
+//!
+//! # Cost
+//! Each view is written straight into a reused byte buffer by a small JSON writer ([`Json`]):
+//! no `serde_json::Value` tree, no per-value allocation. Floats are rounded to [`VIEW_DIGITS`]
+//! significant digits and printed by `ryu` (through `serde_json`), as before.
 //!
 //! # Conventions
 //! A Foxglove transform gives the child frame's pose in its parent: its rotation turns child
@@ -52,24 +59,12 @@ pub fn round_sig(x: f64) -> f64 {
     (x * scale).round() / scale
 }
 
-/// Rounds every float of a view message in place ([`round_sig`]).
-pub fn round_view(v: &mut Value) {
-    match v {
-        Value::Number(n) if n.is_f64() => {
-            if let Some(x) = n.as_f64().map(round_sig)
-                && let Some(r) = serde_json::Number::from_f64(x)
-            {
-                *n = r;
-            }
-        }
-        Value::Array(a) => a.iter_mut().for_each(round_view),
-        Value::Object(o) => o.values_mut().for_each(round_view),
-        _ => {}
-    }
-}
-
-/// Simulated time between two view messages \[s\].
+/// Default simulated time between two view messages \[s\].
 pub const VIEW_PERIOD_S: f64 = 5.0;
+/// Runs longer than this write their views every [`LONG_RUN_VIEW_PERIOD_S`] by default \[s\].
+pub const LONG_RUN_S: f64 = 6.0 * 3600.0;
+/// Default view period of runs longer than [`LONG_RUN_S`] \[s\].
+pub const LONG_RUN_VIEW_PERIOD_S: f64 = 10.0;
 /// Simulated time between two scene updates when nothing changes \[s\] (a scene is also written
 /// at every change of deployment or wheel membership).
 pub const SCENE_PERIOD_S: f64 = 600.0;
@@ -77,6 +72,16 @@ pub const SCENE_PERIOD_S: f64 = 600.0;
 pub const MISSION_MACHINE: usize = 1;
 /// The mission machine's SAR-scan state (thesis fig. 73: 50).
 pub const SAR_SCAN_STATE: u32 = 50;
+
+/// The default view period of a run of `duration_s` \[s\]: [`VIEW_PERIOD_S`], or
+/// [`LONG_RUN_VIEW_PERIOD_S`] beyond [`LONG_RUN_S`].
+pub fn default_view_period_s(duration_s: f64) -> f64 {
+    if duration_s > LONG_RUN_S {
+        LONG_RUN_VIEW_PERIOD_S
+    } else {
+        VIEW_PERIOD_S
+    }
+}
 
 /// Body box, x ahead × y right × z down \[m\] (thesis §3: 890 × 292 × 250 mm).
 pub const BODY_SIZE_M: [f64; 3] = [0.890, 0.292, 0.250];
@@ -109,40 +114,196 @@ impl ViewContext {
         self.deployed_at_start || self.deploy_steps.iter().any(|s| *s <= k)
     }
 
-    fn wheel_name(&self, id: u32) -> String {
-        self.wheel_names
-            .iter()
-            .find(|(i, _)| *i == id)
-            .map_or_else(|| format!("wheel{id}"), |(_, n)| n.clone())
+    /// Writes the name of wheel `id` (`wheelID` when the scenario does not name it).
+    fn wheel_name(&self, j: &mut Json<'_>, id: u32) {
+        match self.wheel_names.iter().find(|(i, _)| *i == id) {
+            Some((_, n)) => {
+                j.str(n);
+            }
+            None => {
+                j.raw_value(format_args!("\"wheel{id}\""));
+            }
+        }
     }
 }
 
-fn time(unix_ns: u64) -> Value {
-    json!({"sec": unix_ns / 1_000_000_000, "nsec": unix_ns % 1_000_000_000})
+/// A JSON writer appending to a byte buffer: commas are placed automatically, floats are rounded
+/// to [`VIEW_DIGITS`] significant digits ([`round_sig`]); non-finite floats are `null`.
+pub struct Json<'a> {
+    out: &'a mut Vec<u8>,
+    /// No value written yet in the current object or array (or a key was just written).
+    first: bool,
 }
 
-fn quat(q: &UnitQuaternion<f64>) -> Value {
-    json!({"x": q.i, "y": q.j, "z": q.k, "w": q.w})
+impl<'a> Json<'a> {
+    /// A writer appending to `out`.
+    pub fn new(out: &'a mut Vec<u8>) -> Self {
+        Self { out, first: true }
+    }
+
+    fn sep(&mut self) {
+        if !self.first {
+            self.out.push(b',');
+        }
+        self.first = false;
+    }
+
+    /// Opens an object (as a value).
+    pub fn obj(&mut self) -> &mut Self {
+        self.sep();
+        self.out.push(b'{');
+        self.first = true;
+        self
+    }
+
+    /// Opens an array (as a value).
+    pub fn arr(&mut self) -> &mut Self {
+        self.sep();
+        self.out.push(b'[');
+        self.first = true;
+        self
+    }
+
+    /// Closes an object.
+    pub fn end_obj(&mut self) -> &mut Self {
+        self.out.push(b'}');
+        self.first = false;
+        self
+    }
+
+    /// Closes an array.
+    pub fn end_arr(&mut self) -> &mut Self {
+        self.out.push(b']');
+        self.first = false;
+        self
+    }
+
+    /// Writes an object key (a plain identifier: no escaping needed); the next value is its value.
+    pub fn key(&mut self, k: &str) -> &mut Self {
+        self.sep();
+        self.out.push(b'"');
+        self.out.extend_from_slice(k.as_bytes());
+        self.out.extend_from_slice(b"\":");
+        self.first = true;
+        self
+    }
+
+    /// Writes a float, rounded.
+    pub fn f(&mut self, x: f64) -> &mut Self {
+        self.sep();
+        let r = round_sig(x);
+        // `serde_json` prints the shortest round-trip form (ryu) and `null` for a non-finite
+        // value; writing into a `Vec` cannot fail.
+        let _ = serde_json::to_writer(&mut *self.out, &r);
+        self
+    }
+
+    /// Writes an unsigned integer.
+    pub fn u(&mut self, x: u64) -> &mut Self {
+        self.raw_value(format_args!("{x}"))
+    }
+
+    /// Writes a boolean.
+    pub fn b(&mut self, x: bool) -> &mut Self {
+        self.raw_value(format_args!("{x}"))
+    }
+
+    /// Writes a string, escaped.
+    pub fn str(&mut self, s: &str) -> &mut Self {
+        self.sep();
+        let _ = serde_json::to_writer(&mut *self.out, s);
+        self
+    }
+
+    /// Writes `null`.
+    pub fn null(&mut self) -> &mut Self {
+        self.raw_value(format_args!("null"))
+    }
+
+    /// Writes an already formatted value.
+    fn raw_value(&mut self, v: std::fmt::Arguments<'_>) -> &mut Self {
+        use std::io::Write as _;
+        self.sep();
+        let _ = self.out.write_fmt(v);
+        self
+    }
+
+    /// `key: x` for a float.
+    pub fn kf(&mut self, k: &str, x: f64) -> &mut Self {
+        self.key(k).f(x)
+    }
+
+    /// `key: [x…]` for floats.
+    pub fn kfs(&mut self, k: &str, xs: &[f64]) -> &mut Self {
+        self.key(k).arr();
+        for x in xs {
+            self.f(*x);
+        }
+        self.end_arr()
+    }
+
+    /// `key: {"x":…, "y":…, "z":…}`.
+    fn kxyz(&mut self, k: &str, v: [f64; 3]) -> &mut Self {
+        self.key(k)
+            .obj()
+            .kf("x", v[0])
+            .kf("y", v[1])
+            .kf("z", v[2])
+            .end_obj()
+    }
+
+    /// `key: {"x","y","z","w"}` of a quaternion.
+    fn kquat(&mut self, k: &str, q: &UnitQuaternion<f64>) -> &mut Self {
+        self.key(k)
+            .obj()
+            .kf("x", q.i)
+            .kf("y", q.j)
+            .kf("z", q.k)
+            .kf("w", q.w)
+            .end_obj()
+    }
+
+    /// `key: {"sec", "nsec"}` of a Unix time.
+    fn ktime(&mut self, k: &str, unix_ns: u64) -> &mut Self {
+        self.key(k)
+            .obj()
+            .key("sec")
+            .u(unix_ns / 1_000_000_000)
+            .key("nsec")
+            .u(unix_ns % 1_000_000_000)
+            .end_obj()
+    }
+
+    /// `key: {"r","g","b","a"}`.
+    fn kcolor(&mut self, k: &str, c: [f64; 4]) -> &mut Self {
+        self.key(k)
+            .obj()
+            .kf("r", c[0])
+            .kf("g", c[1])
+            .kf("b", c[2])
+            .kf("a", c[3])
+            .end_obj()
+    }
 }
 
-fn vec3(v: &Vector3<f64>) -> Value {
-    json!({"x": v.x, "y": v.y, "z": v.z})
-}
-
+/// One `foxglove.FrameTransform`.
 fn transform(
-    stamp: &Value,
+    j: &mut Json<'_>,
+    unix_ns: u64,
     parent: &str,
-    child: &str,
+    child: std::fmt::Arguments<'_>,
     t: &Vector3<f64>,
     r: &UnitQuaternion<f64>,
-) -> Value {
-    json!({
-        "timestamp": stamp,
-        "parent_frame_id": parent,
-        "child_frame_id": child,
-        "translation": vec3(t),
-        "rotation": quat(r),
-    })
+) {
+    j.obj()
+        .ktime("timestamp", unix_ns)
+        .key("parent_frame_id")
+        .str(parent)
+        .key("child_frame_id")
+        .raw_value(format_args!("\"{child}\""))
+        .kxyz("translation", [t.x, t.y, t.z])
+        .kquat("rotation", r)
+        .end_obj();
 }
 
 /// The rotation taking +x onto `axis` (the direction an arrow primitive points), or identity.
@@ -170,34 +331,27 @@ pub fn body_in_lvlh(q_bi: &UnitQuaternion<f64>, a_li: &Matrix3<f64>) -> UnitQuat
     UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r))
 }
 
-/// The `foxglove.FrameTransforms` of a step.
-pub fn frame_transforms(m: &StepMessages<'_>, unix_ns: u64) -> Option<Value> {
-    let stamp = time(unix_ns);
+/// Writes the `foxglove.FrameTransforms` of a step into `out`; `false` (nothing written) for a
+/// degenerate orbit.
+pub fn frame_transforms(out: &mut Vec<u8>, m: &StepMessages<'_>, unix_ns: u64) -> bool {
     let t = m.truth;
     let (r, v) = (Vector3::from(t.r_gci_m), Vector3::from(t.v_gci_m_s));
-    let a_li = frames::gci_to_lvlh(&r, &v)?;
-    let lvlh = lvlh_in_gci(&r, &v)?;
-    let mut list = vec![transform(&stamp, "gci", "lvlh", &r, &lvlh)];
+    let (Some(a_li), Some(lvlh)) = (frames::gci_to_lvlh(&r, &v), lvlh_in_gci(&r, &v)) else {
+        return false;
+    };
+    let mut j = Json::new(out);
+    j.obj().key("transforms").arr();
+    transform(&mut j, unix_ns, "gci", format_args!("lvlh"), &r, &lvlh);
     let zero = Vector3::zeros();
     if let Ok(q) = from_thesis(t.q_true_bi) {
-        list.push(transform(
-            &stamp,
-            "lvlh",
-            "body",
-            &zero,
-            &body_in_lvlh(&q, &a_li),
-        ));
+        let b = body_in_lvlh(&q, &a_li);
+        transform(&mut j, unix_ns, "lvlh", format_args!("body"), &zero, &b);
     }
     if m.attitude.valid & adcs_messages::AttitudeBus::VALID_ESTIMATE != 0
         && let Ok(q) = from_thesis(m.attitude.q_est_bi)
     {
-        list.push(transform(
-            &stamp,
-            "lvlh",
-            "body_est",
-            &zero,
-            &body_in_lvlh(&q, &a_li),
-        ));
+        let b = body_in_lvlh(&q, &a_li);
+        transform(&mut j, unix_ns, "lvlh", format_args!("body_est"), &zero, &b);
     }
     for s in m.wheel_status {
         let axis = Vector3::from(s.axis_b);
@@ -207,108 +361,165 @@ pub fn frame_transforms(m: &StepMessages<'_>, unix_ns: u64) -> Option<Value> {
                 UnitQuaternion::rotation_between(&Vector3::z(), &axis).unwrap_or_else(|| {
                     UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
                 });
-            list.push(transform(
-                &stamp,
+            let id = s.wheel_id;
+            let origin = axis.normalize() * 0.1;
+            transform(
+                &mut j,
+                unix_ns,
                 "body",
-                &format!("wheel_{}", s.wheel_id),
-                &(axis.normalize() * 0.1),
+                format_args!("wheel_{id}"),
+                &origin,
                 &z_onto,
-            ));
+            );
         }
     }
-    Some(json!({"transforms": list}))
+    j.end_arr().end_obj();
+    true
 }
 
-fn cube(position: [f64; 3], size: [f64; 3], rgba: [f64; 4]) -> Value {
-    json!({
-        "pose": {"position": {"x": position[0], "y": position[1], "z": position[2]},
-                 "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}},
-        "size": {"x": size[0], "y": size[1], "z": size[2]},
-        "color": {"r": rgba[0], "g": rgba[1], "b": rgba[2], "a": rgba[3]},
-    })
+fn cube(j: &mut Json<'_>, position: [f64; 3], size: [f64; 3], rgba: [f64; 4]) {
+    j.obj()
+        .key("pose")
+        .obj()
+        .kxyz("position", position)
+        .kquat("orientation", &UnitQuaternion::identity())
+        .end_obj()
+        .kxyz("size", size)
+        .kcolor("color", rgba)
+        .end_obj();
 }
 
-/// The `foxglove.SceneUpdate` of the spacecraft at step `k`: body, wings, wheel axes (`axes`:
-/// `(id, axis, node on the bus)`).
-pub fn scene(ctx: &ViewContext, k: u64, unix_ns: u64, axes: &[(u32, [f64; 3], bool)]) -> Value {
+/// Writes the `foxglove.SceneUpdate` of the spacecraft at step `k` into `out`: body, wings,
+/// wheel axes (`axes`: `(id, axis, node on the bus)`).
+pub fn scene(
+    out: &mut Vec<u8>,
+    ctx: &ViewContext,
+    k: u64,
+    unix_ns: u64,
+    axes: &[(u32, [f64; 3], bool)],
+) {
     let [lx, ly, lz] = BODY_SIZE_M;
     let panel = [0.20, 0.25, 0.55, 1.0];
-    let mut cubes = vec![cube([0.0; 3], BODY_SIZE_M, [0.75, 0.75, 0.72, 1.0])];
-    if ctx.deployed(k) {
-        // Deployed: each wing spans y from the body side outwards, in the x-y plane.
-        for side in [-1.0, 1.0] {
-            cubes.push(cube(
+    let deployed = ctx.deployed(k);
+    let mut j = Json::new(out);
+    j.obj().key("deletions").arr().end_arr();
+    j.key("entities").arr().obj();
+    j.ktime("timestamp", unix_ns)
+        .key("frame_id")
+        .str("body")
+        .key("id")
+        .str("spacecraft")
+        .key("lifetime")
+        .obj()
+        .key("sec")
+        .u(0)
+        .key("nsec")
+        .u(0)
+        .end_obj()
+        .key("frame_locked")
+        .b(true);
+    j.key("metadata")
+        .arr()
+        .obj()
+        .key("key")
+        .str("deployed")
+        .key("value")
+        .str(if deployed { "true" } else { "false" })
+        .end_obj()
+        .end_arr();
+    j.key("arrows").arr();
+    for (_, a, on) in axes {
+        let axis = Vector3::from(*a);
+        if axis.norm() > 0.0 {
+            let color = if *on {
+                [0.9, 0.4, 0.1, 1.0]
+            } else {
+                [0.5, 0.5, 0.5, 0.6]
+            };
+            j.obj()
+                .key("pose")
+                .obj()
+                .kxyz("position", [0.0; 3])
+                .kquat("orientation", &x_onto(&axis))
+                .end_obj()
+                .kf("shaft_length", 0.45)
+                .kf("shaft_diameter", 0.015)
+                .kf("head_length", 0.08)
+                .kf("head_diameter", 0.04)
+                .kcolor("color", color)
+                .end_obj();
+        }
+    }
+    j.end_arr();
+    j.key("cubes").arr();
+    cube(&mut j, [0.0; 3], BODY_SIZE_M, [0.75, 0.75, 0.72, 1.0]);
+    for side in [-1.0, 1.0] {
+        if deployed {
+            // Deployed: each wing spans y from the body side outwards, in the x-y plane.
+            cube(
+                &mut j,
                 [0.0, side * (ly / 2.0 + WING_SPAN_M / 2.0), 0.0],
                 [lx, WING_SPAN_M, PANEL_THICKNESS_M],
                 panel,
-            ));
-        }
-    } else {
-        // Stowed: folded flat against the ±y faces.
-        for side in [-1.0, 1.0] {
-            cubes.push(cube(
+            );
+        } else {
+            // Stowed: folded flat against the ±y faces.
+            cube(
+                &mut j,
                 [0.0, side * (ly / 2.0 + PANEL_THICKNESS_M / 2.0), 0.0],
                 [lx, PANEL_THICKNESS_M, lz],
                 panel,
-            ));
+            );
         }
     }
-    let arrows: Vec<Value> = axes
-        .iter()
-        .filter(|(_, a, _)| Vector3::from(*a).norm() > 0.0)
-        .map(|(_, a, on)| {
-            let color = if *on {
-                json!({"r": 0.9, "g": 0.4, "b": 0.1, "a": 1.0})
-            } else {
-                json!({"r": 0.5, "g": 0.5, "b": 0.5, "a": 0.6})
-            };
-            json!({
-                "pose": {"position": {"x": 0.0, "y": 0.0, "z": 0.0},
-                         "orientation": quat(&x_onto(&Vector3::from(*a)))},
-                "shaft_length": 0.45, "shaft_diameter": 0.015,
-                "head_length": 0.08, "head_diameter": 0.04,
-                "color": color,
-            })
-        })
-        .collect();
-    let texts: Vec<Value> = axes
-        .iter()
-        .map(|(id, a, _)| {
-            let p = Vector3::from(*a) * 0.6;
-            json!({
-                "pose": {"position": vec3(&p), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}},
-                "billboard": true, "font_size": 14.0, "scale_invariant": true,
-                "color": {"r": 1.0, "g": 1.0, "b": 1.0, "a": 1.0},
-                "text": ctx.wheel_name(*id),
-            })
-        })
-        .collect();
-    json!({
-        "deletions": [],
-        "entities": [{
-            "timestamp": time(unix_ns),
-            "frame_id": "body",
-            "id": "spacecraft",
-            "lifetime": {"sec": 0, "nsec": 0},
-            "frame_locked": true,
-            "metadata": [{"key": "deployed", "value": ctx.deployed(k).to_string()}],
-            "arrows": arrows, "cubes": cubes, "spheres": [], "cylinders": [], "lines": [],
-            "triangles": [], "texts": texts, "models": [],
-        }],
-    })
+    j.end_arr();
+    for key in ["spheres", "cylinders", "lines", "triangles"] {
+        j.key(key).arr().end_arr();
+    }
+    j.key("texts").arr();
+    for (id, a, _) in axes {
+        let p = Vector3::from(*a) * 0.6;
+        j.obj()
+            .key("pose")
+            .obj()
+            .kxyz("position", [p.x, p.y, p.z])
+            .kquat("orientation", &UnitQuaternion::identity())
+            .end_obj()
+            .key("billboard")
+            .b(true)
+            .kf("font_size", 14.0)
+            .key("scale_invariant")
+            .b(true)
+            .kcolor("color", [1.0; 4])
+            .key("text");
+        ctx.wheel_name(&mut j, *id);
+        j.end_obj();
+    }
+    j.end_arr();
+    j.key("models").arr().end_arr();
+    j.end_obj().end_arr().end_obj();
 }
 
-fn location_fix(unix_ns: u64, frame: &str, lat_deg: f64, lon_deg: f64, alt_m: f64) -> Value {
-    let covariance = [0.0f64; 9];
-    json!({
-        "timestamp": time(unix_ns),
-        "frame_id": frame,
-        "latitude": lat_deg,
-        "longitude": lon_deg,
-        "altitude": alt_m,
-        "position_covariance": covariance,
-        "position_covariance_type": 0,
-    })
+fn location_fix(
+    out: &mut Vec<u8>,
+    unix_ns: u64,
+    frame: &str,
+    lat_deg: f64,
+    lon_deg: f64,
+    alt_m: f64,
+) {
+    let mut j = Json::new(out);
+    j.obj()
+        .ktime("timestamp", unix_ns)
+        .key("frame_id")
+        .str(frame)
+        .kf("latitude", lat_deg)
+        .kf("longitude", lon_deg)
+        .kf("altitude", alt_m)
+        .kfs("position_covariance", &[0.0; 9])
+        .key("position_covariance_type")
+        .u(0)
+        .end_obj();
 }
 
 /// GCI → ECEF at `unix_ns` (GMST rotation).
@@ -316,16 +527,18 @@ fn gmst_at(unix_ns: u64) -> f64 {
     gmst_rad(&Epoch::from_unix_seconds(unix_ns as f64 * 1e-9))
 }
 
-/// The sub-satellite point as a `foxglove.LocationFix` (geodetic, altitude above WGS 84).
-pub fn ground_track(r_gci_m: &Vector3<f64>, unix_ns: u64) -> Value {
+/// Writes the sub-satellite point as a `foxglove.LocationFix` (geodetic, altitude above WGS 84)
+/// into `out`.
+pub fn ground_track(out: &mut Vec<u8>, r_gci_m: &Vector3<f64>, unix_ns: u64) {
     let geo = frames::ecef_to_geodetic(&frames::gci_to_ecef_position(r_gci_m, gmst_at(unix_ns)));
     location_fix(
+        out,
         unix_ns,
         "ground_track",
         geo.lat_rad.to_degrees(),
         geo.lon_rad.to_degrees(),
         geo.alt_m,
-    )
+    );
 }
 
 /// Where the ray from `r_gci_m` along `d_gci` (unit) first meets a sphere of radius `radius_m`.
@@ -345,26 +558,31 @@ pub fn ray_sphere(
     (s > 0.0).then(|| r_gci_m + d_gci * s)
 }
 
-/// The point the body +z axis looks at, as a `foxglove.LocationFix`, or `None` if it misses the
-/// Earth.
+/// Writes the point the body +z axis looks at as a `foxglove.LocationFix` into `out`; `false`
+/// (nothing written) if it misses the Earth.
 pub fn sar_target(
+    out: &mut Vec<u8>,
     r_gci_m: &Vector3<f64>,
     q_bi: &UnitQuaternion<f64>,
     unix_ns: u64,
-) -> Option<Value> {
+) -> bool {
     // The nalgebra quaternion of q̄_BI turns body coordinates into inertial ones (NOTES §2).
     let boresight = q_bi * Vector3::z();
-    let p = ray_sphere(r_gci_m, &boresight, R_EARTH_MEAN_M)?;
+    let Some(p) = ray_sphere(r_gci_m, &boresight, R_EARTH_MEAN_M) else {
+        return false;
+    };
     let e = frames::gci_to_ecef_position(&p, gmst_at(unix_ns));
     let lat = (e.z / e.norm()).asin();
     let lon = e.y.atan2(e.x);
-    Some(location_fix(
+    location_fix(
+        out,
         unix_ns,
         "sar_target",
         lat.to_degrees(),
         lon.to_degrees(),
         0.0,
-    ))
+    );
+    true
 }
 
 /// 1-2-3 Euler angles of `A(q) A(q_ref)ᵀ` (the attitude `q` relative to `q_ref`) \[deg\].
@@ -376,8 +594,8 @@ fn euler_error_deg(q: &UnitQuaternion<f64>, q_ref: &UnitQuaternion<f64>) -> [f64
     .map(f64::to_degrees)
 }
 
-/// The `adcs.PlotValues` of a step.
-pub fn plot_values(ctx: &ViewContext, m: &StepMessages<'_>) -> Value {
+/// Writes the `adcs.PlotValues` of a step into `out`.
+pub fn plot_values(out: &mut Vec<u8>, ctx: &ViewContext, m: &StepMessages<'_>) {
     let t = m.truth;
     let a = m.attitude;
     let q_true = from_thesis(t.q_true_bi).ok();
@@ -402,29 +620,55 @@ pub fn plot_values(ctx: &ViewContext, m: &StepMessages<'_>) -> Value {
         rel(a.q_desired_bi, adcs_messages::AttitudeBus::VALID_REFERENCE);
     let (estimation_euler, estimation) =
         rel(a.q_est_bi, adcs_messages::AttitudeBus::VALID_ESTIMATE);
-    let mut momenta = serde_json::Map::new();
-    for w in m.wheel_telemetry {
-        momenta.insert(ctx.wheel_name(w.wheel_id), json!(w.momentum_nms));
-    }
     // Σ hₗ aₗ over the wheel nodes' reports, in id order.
     let h_body = m.wheel_status.iter().fold(Vector3::zeros(), |acc, s| {
         acc + Vector3::from(s.axis_b) * s.momentum_nms
     });
-    json!({
-        "t_s": t.t_ns as f64 * 1e-9,
-        "euler_lvlh_deg": euler_lvlh,
-        "pointing_error_euler_deg": pointing_euler,
-        "pointing_error_deg": pointing,
-        "estimation_error_euler_deg": estimation_euler,
-        "estimation_error_deg": estimation,
-        "rate_deg_s": t.omega_true_b_rad_s.map(f64::to_degrees),
-        "wheel_momentum_nms": momenta,
-        "wheel_momentum_body_nms": [h_body.x, h_body.y, h_body.z],
-        "epsilon": a.epsilon,
-        "main_mode": m.modes.main_mode,
-        "sub_states": m.modes.sub_states,
-        "eclipse": t.eclipse,
-    })
+    let mut j = Json::new(out);
+    let opt3 = |j: &mut Json<'_>, k: &str, x: Option<[f64; 3]>| match x {
+        Some(x) => {
+            j.kfs(k, &x);
+        }
+        None => {
+            j.key(k).null();
+        }
+    };
+    let opt = |j: &mut Json<'_>, k: &str, x: Option<f64>| match x {
+        Some(x) => {
+            j.kf(k, x);
+        }
+        None => {
+            j.key(k).null();
+        }
+    };
+    j.obj().kf("t_s", t.t_ns as f64 * 1e-9);
+    opt3(&mut j, "euler_lvlh_deg", euler_lvlh);
+    opt3(&mut j, "pointing_error_euler_deg", pointing_euler);
+    opt(&mut j, "pointing_error_deg", pointing);
+    opt3(&mut j, "estimation_error_euler_deg", estimation_euler);
+    opt(&mut j, "estimation_error_deg", estimation);
+    j.kfs("rate_deg_s", &t.omega_true_b_rad_s.map(f64::to_degrees));
+    // Keyed by wheel name; the names are the scenario's (unique, checked by the scenario).
+    j.key("wheel_momentum_nms").obj();
+    for w in m.wheel_telemetry {
+        // A key is a string value followed by `:`; names are escaped like any string.
+        j.sep();
+        j.first = true;
+        ctx.wheel_name(&mut j, w.wheel_id);
+        j.out.push(b':');
+        j.first = true;
+        j.f(w.momentum_nms);
+    }
+    j.end_obj();
+    j.kfs("wheel_momentum_body_nms", &[h_body.x, h_body.y, h_body.z])
+        .kf("epsilon", a.epsilon)
+        .key("main_mode")
+        .u(u64::from(m.modes.main_mode));
+    j.key("sub_states").arr();
+    for s in m.modes.sub_states {
+        j.u(u64::from(s));
+    }
+    j.end_arr().key("eclipse").u(u64::from(t.eclipse)).end_obj();
 }
 
 /// The JSON schema of `adcs.PlotValues`.
@@ -522,6 +766,11 @@ mod tests {
         "position_covariance_type",
     ];
 
+    fn parse(bytes: &[u8]) -> Value {
+        serde_json::from_slice(bytes)
+            .unwrap_or_else(|e| panic!("not JSON: {e}: {}", String::from_utf8_lossy(bytes)))
+    }
+
     fn keys(v: &Value) -> Vec<String> {
         let mut k: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
         k.sort();
@@ -605,7 +854,9 @@ mod tests {
         let unix = 1_562_846_400_000_000_000u64; // 2019-07-11T12:00:00Z
         let g = gmst_at(unix);
         let r = Vector3::new(g.cos(), g.sin(), 0.0) * 6_878_137.0;
-        let fix = ground_track(&r, unix);
+        let mut out = Vec::new();
+        ground_track(&mut out, &r, unix);
+        let fix = parse(&out);
         assert_relative_eq!(fix["latitude"].as_f64().unwrap(), 0.0, epsilon = 1e-9);
         assert_relative_eq!(fix["longitude"].as_f64().unwrap(), 0.0, epsilon = 1e-9);
         assert_relative_eq!(fix["altitude"].as_f64().unwrap(), 500_000.0, epsilon = 1e-3);
@@ -647,7 +898,9 @@ mod tests {
             membership: &[],
         };
         let ctx = ViewContext::default();
-        let tf = frame_transforms(&m, 0).unwrap();
+        let mut out = Vec::new();
+        assert!(frame_transforms(&mut out, &m, 0));
+        let tf = parse(&out);
         let list = tf["transforms"].as_array().unwrap();
         assert_eq!(
             list.len(),
@@ -657,12 +910,16 @@ mod tests {
         for t in list {
             assert_eq!(keys(t), sorted(FRAME_TRANSFORM));
         }
-        let sc = scene(&ctx, 0, 0, &[(1, [0.0, 0.0, 1.0], true)]);
+        out.clear();
+        scene(&mut out, &ctx, 0, 0, &[(1, [0.0, 0.0, 1.0], true)]);
+        let sc = parse(&out);
         let e = &sc["entities"][0];
         assert_eq!(keys(e), sorted(SCENE_ENTITY));
         assert_eq!(keys(&e["cubes"][0]), sorted(CUBE));
         assert_eq!(keys(&e["arrows"][0]), sorted(ARROW));
-        let p = plot_values(&ctx, &m);
+        out.clear();
+        plot_values(&mut out, &ctx, &m);
+        let p = parse(&out);
         assert_relative_eq!(
             p["pointing_error_deg"].as_f64().unwrap(),
             0.0,
@@ -680,9 +937,43 @@ mod tests {
         assert_eq!(round_sig(-6_878_137.456), -6_878_137.0);
         assert_eq!(round_sig(1.234_567_89e-7), 1.234_568e-7);
         assert_eq!(round_sig(0.0), 0.0);
-        let mut v = serde_json::json!({"a": [1.000_000_04, 2], "b": {"c": 1.234_567_891_2}});
-        round_view(&mut v);
-        assert_eq!(v, serde_json::json!({"a": [1.0, 2], "b": {"c": 1.234_568}}));
+        let mut out = Vec::new();
+        Json::new(&mut out)
+            .obj()
+            .kfs("a", &[1.000_000_04, f64::NAN])
+            .key("b")
+            .obj()
+            .kf("c", 1.234_567_891_2)
+            .key("n")
+            .u(2)
+            .end_obj()
+            .end_obj();
+        assert_eq!(
+            parse(&out),
+            serde_json::json!({"a": [1.0, null], "b": {"c": 1.234_568, "n": 2}})
+        );
+    }
+
+    /// The writer's output, parsed by `serde_json`, equals the value `serde_json::json!` builds
+    /// from the same content: commas, nesting, empty containers, escapes.
+    #[test]
+    fn the_json_writer_writes_what_serde_json_reads() {
+        let mut out = Vec::new();
+        let mut j = Json::new(&mut out);
+        j.arr()
+            .obj()
+            .key("e")
+            .arr()
+            .end_arr()
+            .key("s")
+            .str("a\"b\\c\n")
+            .end_obj();
+        j.arr().u(1).b(false).null().end_arr();
+        j.obj().end_obj().f(-0.5).f(1e300).end_arr();
+        assert_eq!(
+            parse(&out),
+            serde_json::json!([{"e": [], "s": "a\"b\\c\n"}, [1, false, null], {}, -0.5, 1e300])
+        );
     }
 
     #[test]
@@ -693,7 +984,9 @@ mod tests {
             ..Default::default()
         };
         let span_y = |k: u64| {
-            scene(&ctx, k, 0, &[])["entities"][0]["cubes"][1]["size"]["y"]
+            let mut out = Vec::new();
+            scene(&mut out, &ctx, k, 0, &[]);
+            parse(&out)["entities"][0]["cubes"][1]["size"]["y"]
                 .as_f64()
                 .unwrap()
         };

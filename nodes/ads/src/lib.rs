@@ -36,11 +36,14 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     let (run, scenario) = common::open(&args.node)?;
     let mut role = AdsRole::new(&scenario)?;
     let node = BusNode::new(&run, ADS)?;
+    // One wake-up per step: the sensor frame is the plant's last message of a step, and the
+    // previous step's modes and dipole came before the plant could start it, so the other
+    // inputs are read from polled subscribers (see adcs_node_common, "Wake-ups").
     let mut sensors = node.subscriber::<SensorFrame>(Service::Sensors, None)?;
-    let mut modes = node.subscriber::<ModeState>(Service::Modes, None)?;
-    let mut dipole = node.subscriber::<DipoleCommand>(Service::Dipole, None)?;
+    let mut modes = node.polled_subscriber::<ModeState>(Service::Modes, None)?;
+    let mut dipole = node.polled_subscriber::<DipoleCommand>(Service::Dipole, None)?;
     let mut truth = if role.needs_truth() {
-        Some(node.subscriber::<Truth>(Service::Truth, None)?)
+        Some(node.polled_subscriber::<Truth>(Service::Truth, None)?)
     } else {
         None
     };

@@ -6,14 +6,25 @@
 //! Every process runs the role of `adcs_runtime::roles` that the in-process engine calls, in the
 //! engine's causal order (see `adcs_runtime::engine`), with each input matched by step number:
 //!
-//! | process | waits for (step k) | publishes |
+//! | process | waits for (step k); **woken by** | publishes, in this order |
 //! |---|---|---|
-//! | plant | `DipoleCommand(k)`, `WheelCommand_l(k)` of every wheel node on the bus | `Membership(k)` list + marker, `SensorFrame(k)`, `WheelTelemetry_l(k)`, `Truth(k)` |
-//! | ads | `SensorFrame(k)`, `Truth(k)` (perfect navigation), `ModeState(k−1)`, `DipoleCommand(k−1)` | `AttitudeBus(k)` |
-//! | modes | `AttitudeBus(k)`, `SensorFrame(k)` | `ModeState(k)` |
-//! | wheel l | `AttitudeBus(k)`, `WheelTelemetry_l(k)`, `ModeState(k)` | `WheelCommand_l(k)`, `WheelStatus(k)` |
-//! | mtq | `Membership(k)` list, `SensorFrame(k)`, `AttitudeBus(k)`, `ModeState(k)`, `WheelStatus(k)` of every wheel node | `DipoleCommand(k)` |
-//! | recorder | everything | `run.mcap`, the exact metrics file |
+//! | plant | **`DipoleCommand(k)`**, `WheelCommand_l(k)` of every wheel node on the bus, `ModeState(k)` (`[modes]`) | `Membership(k)` list + marker, `WheelTelemetry_l(k)`, `Truth(k)`, `SensorFrame(k)` |
+//! | ads | **`SensorFrame(k)`**, `Truth(k)` (perfect navigation), `ModeState(k−1)`, `DipoleCommand(k−1)` | `AttitudeBus(k)` |
+//! | modes | **`AttitudeBus(k)`**, `SensorFrame(k)` | `ModeState(k)` |
+//! | wheel l | **`ModeState(k)`**, `Membership(k)` list, `AttitudeBus(k)`, `WheelTelemetry_l(k)`, `WheelStatus(k−1)` (`registry` law) | `WheelCommand_l(k)`, `WheelStatus(k)` |
+//! | mtq | **`ModeState(k)`**, `Membership(k)` list, `SensorFrame(k)`, `AttitudeBus(k)`, **`WheelStatus(k)`** of every wheel node | `DipoleCommand(k)` |
+//! | recorder | **`Membership(k)`**, **`DipoleCommand(k)`**, then everything | `run.mcap`, the exact metrics file |
+//!
+//! # Wake-ups
+//! A process is woken (iceoryx2 listener) only by the inputs in bold: its causally last input
+//! of the step. The others are polled subscribers ([`adcs_bus::BusNode::polled_subscriber`]),
+//! read once the waking input is in: by the publication order above, every message sent before
+//! it is already queued (the plant sends the sensor frame last; the attitude follows the frame,
+//! the modes follow the attitude; each wheel sends its status after its command and the mtq its
+//! dipole after every status, so the dipole follows every message of the step). A process wakes
+//! once or twice per step instead of once per input, and a publisher notifies only the
+//! listeners that exist. If the order were ever broken, a polled read still returns the right
+//! message, only later (it polls every [`adcs_bus::POLLED_WAIT_PERIOD`]).
 //!
 //! # Membership list
 //! Every step the plant publishes the membership changes of the step (valid records) followed by
@@ -130,11 +141,14 @@ pub enum NodeError {
     Output(String),
 }
 
-/// The run namespace and the scenario of a node.
+/// The run namespace and the scenario of a node; sets the floating-point mode of the process
+/// (`adcs_runtime::fp`).
 ///
 /// # Errors
 /// An invalid run id, or a scenario that cannot be read or parsed.
 pub fn open(args: &NodeArgs) -> Result<(RunConfig, Scenario), NodeError> {
+    // The same floating-point mode as `adcs run` in process (bit-identical transports).
+    adcs_runtime::fp::flush_subnormals_to_zero();
     let run = RunConfig::new(&args.run_id)?;
     let text = std::fs::read_to_string(&args.scenario)
         .map_err(|e| NodeError::Scenario(format!("{}: {e}", args.scenario.display())))?;

@@ -35,13 +35,14 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     let (run, scenario) = common::open(&args.node)?;
     let mut role = ModesRole::for_scenario(&scenario)?;
     let node = BusNode::new(&run, MODES)?;
+    // One wake-up per step: the attitude follows the sensor frame (see adcs_node_common).
     let mut attitude = node.subscriber::<AttitudeBus>(Service::Attitude, None)?;
-    let mut sensors = node.subscriber::<SensorFrame>(Service::Sensors, None)?;
+    let mut sensors = node.polled_subscriber::<SensorFrame>(Service::Sensors, None)?;
     let modes = node.publisher::<ModeState>(Service::Modes, None)?;
     barrier(&modes, Service::Modes, &scenario)?;
     for k in 0..scenario.steps() {
-        let frame = sensors.wait_for_step(k, &STEP_POLICY)?;
         let att = attitude.wait_for_step(k, &STEP_POLICY)?;
+        let frame = sensors.wait_for_step(k, &STEP_POLICY)?;
         modes.send(&role.step(k, &frame, &att))?;
     }
     common::wait_for_recorder_exit(&node)

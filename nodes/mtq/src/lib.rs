@@ -60,9 +60,11 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     let (run, scenario) = common::open(&args.node)?;
     let mut role = MtqRole::new()?;
     let node = BusNode::new(&run, MTQ)?;
-    let mut membership = node.subscriber::<Membership>(Service::Membership, None)?;
-    let mut sensors = node.subscriber::<SensorFrame>(Service::Sensors, None)?;
-    let mut attitude = node.subscriber::<AttitudeBus>(Service::Attitude, None)?;
+    // Woken by ModeState and the wheels' status only: the membership list, the sensor frame and
+    // the attitude of a step come before its ModeState (see adcs_node_common, "Wake-ups").
+    let mut membership = node.polled_subscriber::<Membership>(Service::Membership, None)?;
+    let mut sensors = node.polled_subscriber::<SensorFrame>(Service::Sensors, None)?;
+    let mut attitude = node.polled_subscriber::<AttitudeBus>(Service::Attitude, None)?;
     let mut modes = node.subscriber::<ModeState>(Service::Modes, None)?;
     let mut status = node.subscriber::<WheelStatus>(Service::WheelStatus, None)?;
     let dipole = node.publisher::<DipoleCommand>(Service::Dipole, None)?;
@@ -77,6 +79,7 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
         .collect();
     let mut collector = StatusCollector::default();
     for k in 0..scenario.steps() {
+        modes.wait_for_arrival(k, &STEP_POLICY)?;
         let changes = common::read_membership(&mut membership, k, &STEP_POLICY)?;
         for c in &changes {
             if let Ok(name) = c.name_str() {

@@ -83,14 +83,14 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     // The full mode manager's device requests (thesis ch. 11); a run without `[modes]` does not
     // wait for them.
     let mut modes = if scenario.modes.is_some() {
-        Some(node.subscriber::<ModeState>(Service::Modes, None)?)
+        Some(node.polled_subscriber::<ModeState>(Service::Modes, None)?)
     } else {
         None
     };
-    let mut announce = node.subscriber::<WheelAnnounce>(Service::WheelAnnounce, None)?;
+    let mut announce = node.polled_subscriber::<WheelAnnounce>(Service::WheelAnnounce, None)?;
     let mut commands: BTreeMap<u32, Subscriber<'_, WheelCommand>> = BTreeMap::new();
     for id in role.live_wheels() {
-        commands.insert(id, node.subscriber(Service::WheelCommand, Some(id))?);
+        commands.insert(id, node.polled_subscriber(Service::WheelCommand, Some(id))?);
     }
     let membership = node.publisher::<Membership>(Service::Membership, None)?;
     let sensors = node.publisher::<SensorFrame>(Service::Sensors, None)?;
@@ -139,7 +139,7 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
         for spec in &events.joined {
             commands.insert(
                 spec.id,
-                node.subscriber(Service::WheelCommand, Some(spec.id))?,
+                node.polled_subscriber(Service::WheelCommand, Some(spec.id))?,
             );
             telemetry.insert(
                 spec.id,
@@ -160,7 +160,8 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
             commands[&spec.id].wait_for_publishers(1, &STARTUP_POLICY)?;
         }
         let (frame, rotors, t) = role.sense()?;
-        sensors.send(&frame)?;
+        // The sensor frame last: it is what ads (and the recorder) wake on, so every other
+        // message of the step is queued when it arrives (see adcs_node_common, "Wake-ups").
         for r in &rotors {
             match telemetry.get(&r.wheel_id) {
                 Some(p) => p.send(r)?,
@@ -173,6 +174,9 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
             }
         }
         truth.send(&t)?;
+        sensors.send(&frame)?;
+        // The dipole is the causally last input (the mtq sends it after every wheel's status,
+        // which each wheel sends after its command, and after ModeState): the one wake-up.
         let d = dipole.wait_for_step(k, &STEP_POLICY)?;
         let mut cmds = Vec::with_capacity(commands.len());
         for (id, sub) in commands.iter_mut() {

@@ -3,7 +3,8 @@
 //! to its observers (membership changes, then sensors, truth, attitude, modes, every rotor's
 //! telemetry, the commands and statuses of the wheel nodes on the bus — all in id order — and the
 //! dipole) and feeds them to the same `Metrics` and `Recorder`. It writes `run.mcap` and the
-//! metrics in the exact text form of `Metrics::to_exact_text`, from which the launcher writes
+//! metrics in the exact text form of `Metrics::drain_exact` (streamed every
+//! [`METRICS_FLUSH_STEPS`] steps, so memory does not grow with the run), from which the launcher writes
 //! `summary.json` and `timeseries.csv` as the in-process run does. It is outside the lockstep
 //! chain and may lag up to the services' buffer (64 steps) before it throttles the chain. A wheel
 //! node whose process died is dropped (see "Dead wheels" in `adcs_node_common`).
@@ -14,11 +15,14 @@ use adcs_messages::{
     Truth, WheelCommand, WheelStatus, WheelTelemetry,
 };
 use adcs_node_common::{self as common, NodeArgs, NodeError, RECORDER, STEP_POLICY};
-use adcs_runtime::{Fanout, Metrics, Observer, Recorder, StepMessages};
+use adcs_runtime::{Metrics, Observer, Recorder, StepMessages};
 use clap::Parser;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
+
+/// Steps between two writes of the metrics' exact text (bounds what the process holds).
+pub const METRICS_FLUSH_STEPS: u64 = 1024;
 
 /// Command line of `adcs-recorder`.
 #[derive(Debug, Parser)]
@@ -59,8 +63,18 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
         .map_err(|e| NodeError::Scenario(format!("{}: {e}", args.node.scenario.display())))?;
     let mut recorder = Recorder::create_for_run(&args.mcap, &scenario, &args.label, &text)
         .map_err(NodeError::Output)?;
+    let metrics_err =
+        |e: std::io::Error| NodeError::Output(format!("{}: {e}", args.metrics.display()));
+    let mut metrics_file =
+        std::io::BufWriter::new(std::fs::File::create(&args.metrics).map_err(metrics_err)?);
     let mut metrics = Metrics::default();
-    let mut result = record(&run, &scenario, &mut metrics, &mut recorder);
+    let mut result = record(
+        &run,
+        &scenario,
+        &mut metrics,
+        &mut recorder,
+        &mut metrics_file,
+    );
     // A node that vanished ends the run: the recording says which, at the step it waited for,
     // when the bus names it; a Ctrl-C (Terminated) is an orderly stop of every node.
     match &result {
@@ -81,8 +95,10 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     let finished = recorder
         .finish()
         .map_err(|e| NodeError::Output(format!("{}: {e}", args.mcap.display())));
-    let written = std::fs::write(&args.metrics, metrics.to_exact_text())
-        .map_err(|e| NodeError::Output(format!("{}: {e}", args.metrics.display())));
+    let written = metrics
+        .finish_exact(&mut metrics_file)
+        .and_then(|()| std::io::Write::flush(&mut metrics_file))
+        .map_err(metrics_err);
     result.and(finished).and(written)
 }
 
@@ -91,22 +107,34 @@ fn record(
     scenario: &adcs_runtime::Scenario,
     metrics: &mut Metrics,
     recorder: &mut Recorder,
+    metrics_file: &mut impl std::io::Write,
 ) -> Result<(), NodeError> {
     let node = BusNode::new(run, RECORDER)?;
     let policy = STEP_POLICY;
+    // Woken by the membership list (a joining wheel's services must be subscribed before the
+    // plant goes on) and by the dipole, the causally last message of a step (the mtq sends it
+    // after every wheel's status, each wheel its status after its command; see
+    // adcs_node_common, "Wake-ups"): every other message of the step is queued on a polled
+    // subscriber by then.
     let mut membership = node.subscriber::<Membership>(Service::Membership, None)?;
-    let mut sensors = node.subscriber::<SensorFrame>(Service::Sensors, None)?;
-    let mut truth = node.subscriber::<Truth>(Service::Truth, None)?;
-    let mut attitude = node.subscriber::<AttitudeBus>(Service::Attitude, None)?;
-    let mut modes = node.subscriber::<ModeState>(Service::Modes, None)?;
-    let mut status = node.subscriber::<WheelStatus>(Service::WheelStatus, None)?;
+    let mut sensors = node.polled_subscriber::<SensorFrame>(Service::Sensors, None)?;
+    let mut truth = node.polled_subscriber::<Truth>(Service::Truth, None)?;
+    let mut attitude = node.polled_subscriber::<AttitudeBus>(Service::Attitude, None)?;
+    let mut modes = node.polled_subscriber::<ModeState>(Service::Modes, None)?;
+    let mut status = node.polled_subscriber::<WheelStatus>(Service::WheelStatus, None)?;
     let mut dipole = node.subscriber::<DipoleCommand>(Service::Dipole, None)?;
     // Rotors (telemetry) and wheel nodes (commands, statuses), ascending id.
     let mut telemetry: BTreeMap<u32, Subscriber<'_, WheelTelemetry>> = BTreeMap::new();
     let mut commands: BTreeMap<u32, Subscriber<'_, WheelCommand>> = BTreeMap::new();
     for w in &scenario.devices.wheels {
-        telemetry.insert(w.id, node.subscriber(Service::WheelTelemetry, Some(w.id))?);
-        commands.insert(w.id, node.subscriber(Service::WheelCommand, Some(w.id))?);
+        telemetry.insert(
+            w.id,
+            node.polled_subscriber(Service::WheelTelemetry, Some(w.id))?,
+        );
+        commands.insert(
+            w.id,
+            node.polled_subscriber(Service::WheelCommand, Some(w.id))?,
+        );
     }
     // Names of the wheel nodes, to tell a dead one (scenario wheels, then every joined one).
     let mut names: BTreeMap<u32, String> = scenario
@@ -116,8 +144,12 @@ fn record(
         .map(|w| (w.id, w.name.clone()))
         .collect();
     let mut collector = common::StatusCollector::default();
-    let mut observers = Fanout(vec![metrics, recorder]);
     for k in 0..scenario.steps() {
+        if k > 0 && k % METRICS_FLUSH_STEPS == 0 {
+            metrics
+                .drain_exact(metrics_file)
+                .map_err(|e| NodeError::Output(format!("metrics file: {e}")))?;
+        }
         let changes = common::read_membership(&mut membership, k, &policy)?;
         for c in &changes {
             if let Ok(name) = c.name_str() {
@@ -129,10 +161,10 @@ fn record(
                 Ok(MembershipChange::Joined) => {
                     let id = c.wheel_id;
                     if let std::collections::btree_map::Entry::Vacant(e) = telemetry.entry(id) {
-                        e.insert(node.subscriber(Service::WheelTelemetry, Some(id))?);
+                        e.insert(node.polled_subscriber(Service::WheelTelemetry, Some(id))?);
                     }
                     if let std::collections::btree_map::Entry::Vacant(e) = commands.entry(id) {
-                        e.insert(node.subscriber(Service::WheelCommand, Some(id))?);
+                        e.insert(node.polled_subscriber(Service::WheelCommand, Some(id))?);
                     }
                 }
                 Ok(MembershipChange::Left | MembershipChange::Lost) => {
@@ -141,6 +173,7 @@ fn record(
                 _ => {}
             }
         }
+        dipole.wait_for_arrival(k, &policy)?;
         let frame = sensors.wait_for_step(k, &policy)?;
         let t = truth.wait_for_step(k, &policy)?;
         let att = attitude.wait_for_step(k, &policy)?;
@@ -168,20 +201,21 @@ fn record(
             commands.remove(id);
         }
         let d = dipole.wait_for_step(k, &policy)?;
-        observers
-            .on_step(&StepMessages {
-                step: k,
-                sensors: &frame,
-                truth: &t,
-                attitude: &att,
-                modes: &mode,
-                wheel_telemetry: &tlm,
-                wheel_commands: &cmds,
-                wheel_status: &stats,
-                dipole: &d,
-                membership: &changes,
-            })
-            .map_err(NodeError::Output)?;
+        let messages = StepMessages {
+            step: k,
+            sensors: &frame,
+            truth: &t,
+            attitude: &att,
+            modes: &mode,
+            wheel_telemetry: &tlm,
+            wheel_commands: &cmds,
+            wheel_status: &stats,
+            dipole: &d,
+            membership: &changes,
+        };
+        // The engine's observer order (Fanout of metrics, then recording).
+        metrics.on_step(&messages).map_err(NodeError::Output)?;
+        recorder.on_step(&messages).map_err(NodeError::Output)?;
     }
     Ok(())
 }

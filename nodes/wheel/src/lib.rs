@@ -17,12 +17,30 @@
 //! If the list goes [`JOIN_WINDOW_STEPS`] steps past the announcement without it, the plant
 //! refused the join (the plant says why on its stderr) and the wheel fails.
 //!
+//! # The registry of present wheels (`distribution = "registry"`)
+//! A wheel with the `registry` law also reads every wheel's `WheelStatus` (its own included) on
+//! a polled subscriber (no wake-ups: the others' status would otherwise wake it once each). The
+//! registry of step k is the `(id, axis)` of the statuses of step k−1, in id order, as the
+//! in-process engine builds it. No membership bookkeeping is needed to know when that list is
+//! complete: the mtq waits for the status of step k−1 of every wheel on the bus before it sends
+//! `DipoleCommand(k−1)`, the plant waits for that before it publishes step k, and
+//! `ModeState(k)` follows from that, so once this node holds `ModeState(k)` every status of
+//! step k−1 is in its queue. A node's first step hears no registry (see
+//! `WheelRole::step_with_registry`).
+//!
+//! # One wake-up per step
+//! Only the `ModeState` subscriber wakes the node: it is the causally last input (the plant
+//! publishes the membership list and the telemetry of step k before `SensorFrame(k)`, from which
+//! `AttitudeBus(k)` and then `ModeState(k)` follow). The other inputs are read from polled
+//! subscribers once it has arrived (see `adcs_bus::BusNode::polled_subscriber`).
+//!
 //! # Live removal (`adcs wheel remove`)
 //! Every wheel reads the membership list of each step after its first: a `Left` (or `Lost`) of
 //! its own id at step k means the plant took its node off the bus at k (rotor mounted and
 //! unpowered); it stops before computing step k and leaves gracefully.
 
 use adcs_bus::BusNode;
+use adcs_fsw::wheel::RegistryEntry;
 use adcs_messages::{
     AnnounceAction, AttitudeBus, Membership, MembershipChange, ModeState, Service, WheelAnnounce,
     WheelCommand, WheelStatus, WheelTelemetry,
@@ -135,10 +153,20 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     let id = spec.id;
     let mut role = WheelRole::new(&spec, &scenario)?;
     let node = BusNode::new(&run, &common::wheel_node_name(&args.wheel))?;
-    let mut membership = node.subscriber::<Membership>(Service::Membership, None)?;
-    let mut attitude = node.subscriber::<AttitudeBus>(Service::Attitude, None)?;
+    // First of all ports: it must exist before any status it needs is sent (the other wheels
+    // send theirs only after `AttitudeBus`, which waits for this node's attitude subscriber; the
+    // plant waits for a joining node's telemetry subscriber).
+    let mut statuses = if role.uses_registry() {
+        Some(node.polled_subscriber::<WheelStatus>(Service::WheelStatus, None)?)
+    } else {
+        None
+    };
+    let mut registry = Registry::default();
+    let mut membership = node.polled_subscriber::<Membership>(Service::Membership, None)?;
+    let mut attitude = node.polled_subscriber::<AttitudeBus>(Service::Attitude, None)?;
     let mut modes = node.subscriber::<ModeState>(Service::Modes, None)?;
-    let mut telemetry = node.subscriber::<WheelTelemetry>(Service::WheelTelemetry, Some(id))?;
+    let mut telemetry =
+        node.polled_subscriber::<WheelTelemetry>(Service::WheelTelemetry, Some(id))?;
     let command = node.publisher::<WheelCommand>(Service::WheelCommand, Some(id))?;
     let status = node.publisher::<WheelStatus>(Service::WheelStatus, None)?;
     let (start_step, end_step) = match &live {
@@ -148,7 +176,13 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
         }
         Some(spec) => {
             let announce = node.publisher::<WheelAnnounce>(Service::WheelAnnounce, None)?;
-            let k0 = join(&mut membership, &announce, spec, &scenario)?;
+            let k0 = join(
+                &mut membership,
+                &announce,
+                spec,
+                &scenario,
+                statuses.as_mut().map(|s| (s, &mut registry)),
+            )?;
             (k0, scenario.steps())
         }
     };
@@ -156,6 +190,8 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     barrier(&status, Service::WheelStatus, &scenario)?;
     let mut removed = end_step < scenario.steps();
     for k in start_step..end_step {
+        // Wake on the causally last input; the others are then queued.
+        modes.wait_for_arrival(k, &STEP_POLICY)?;
         if k > start_step {
             let changes = common::read_membership(&mut membership, k, &STEP_POLICY)?;
             if removes(&changes, id) {
@@ -166,7 +202,13 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
         let att = attitude.wait_for_step(k, &STEP_POLICY)?;
         let tlm = telemetry.wait_for_step(k, &STEP_POLICY)?;
         let mode = modes.wait_for_step(k, &STEP_POLICY)?;
-        let (c, s) = role.step(k, &att, Some(&tlm), &mode);
+        let present = match &mut statuses {
+            Some(sub) => Some(registry.of_step(sub, k)?),
+            None => None,
+        };
+        let (c, s) = role.step_with_registry(k, &att, Some(&tlm), &mode, present);
+        // Command before status: the mtq's dipole then follows every command of the step, so
+        // the plant needs to wake on the dipole only.
         command.send(&c)?;
         status.send(&s)?;
     }
@@ -178,12 +220,72 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     }
 }
 
+/// The statuses of the previous step, read for the `registry` law.
+#[derive(Debug, Default)]
+pub struct Registry {
+    /// Received statuses of steps not yet used (at most the previous and the current step).
+    stash: Vec<WheelStatus>,
+    /// The registry handed out last, reused.
+    entries: Vec<RegistryEntry>,
+}
+
+impl Registry {
+    /// Keeps what arrived, dropping steps older than `k − 1`.
+    fn take(&mut self, received: impl IntoIterator<Item = WheelStatus>, k: u64) {
+        self.stash.extend(received);
+        self.stash.retain(|m| m.step + 1 >= k);
+    }
+
+    /// The registry of step `k` from the statuses in `stash` and those `received` now: the
+    /// `(id, axis)` of every status of step `k − 1`, in id order, one per id (a duplicate, as a
+    /// restarted node could send, keeps the first). Empty at step 0.
+    pub fn entries_of_step(
+        &mut self,
+        received: impl IntoIterator<Item = WheelStatus>,
+        k: u64,
+    ) -> &[RegistryEntry] {
+        self.take(received, k);
+        self.entries.clear();
+        self.entries.extend(
+            self.stash
+                .iter()
+                .filter(|m| m.step + 1 == k)
+                .map(|m| (m.wheel_id, m.axis_b)),
+        );
+        self.entries.sort_by_key(|e| e.0);
+        self.entries.dedup_by_key(|e| e.0);
+        &self.entries
+    }
+
+    /// Drains `sub` and returns the registry of step `k` (call it once `AttitudeBus(k)` is in).
+    fn of_step(
+        &mut self,
+        sub: &mut adcs_bus::Subscriber<'_, WheelStatus>,
+        k: u64,
+    ) -> Result<&[RegistryEntry], NodeError> {
+        let received = drain(sub)?;
+        Ok(self.entries_of_step(received, k))
+    }
+}
+
+/// Every status waiting on `sub`.
+fn drain(sub: &mut adcs_bus::Subscriber<'_, WheelStatus>) -> Result<Vec<WheelStatus>, NodeError> {
+    let mut out = Vec::new();
+    while let Some(m) = sub.receive()? {
+        out.push(m);
+    }
+    Ok(out)
+}
+
 /// Announces a hot-plugged wheel and returns the step at which the plant put it on the bus.
+/// A `registry` wheel keeps draining the status service meanwhile (the services do not drop
+/// samples: a full queue would hold the other wheels back).
 fn join(
     membership: &mut adcs_bus::Subscriber<'_, Membership>,
     announce: &adcs_bus::Publisher<WheelAnnounce>,
     spec: &adcs_runtime::scenario::WheelSpec,
     scenario: &adcs_runtime::Scenario,
+    mut statuses: Option<(&mut adcs_bus::Subscriber<'_, WheelStatus>, &mut Registry)>,
 ) -> Result<u64, NodeError> {
     // The plant is the announcement's one subscriber.
     announce.wait_for_subscribers(1, &STARTUP_POLICY)?;
@@ -195,6 +297,11 @@ fn join(
     let start = Instant::now();
     let mut first_after = None;
     loop {
+        if let Some((sub, registry)) = &mut statuses {
+            let received = drain(sub)?;
+            let newest = received.iter().map(|m| m.step).max().unwrap_or(0);
+            registry.take(received, newest);
+        }
         match membership.receive()? {
             Some(m) if m.valid & Membership::VALID_MEMBERSHIP != 0 => {
                 if m.wheel_id == spec.id
@@ -245,5 +352,29 @@ mod tests {
         assert!(removes(&[m(2, MembershipChange::Lost)], 2));
         assert!(!removes(&[m(2, MembershipChange::Joined)], 2));
         assert!(!removes(&[m(3, MembershipChange::Left)], 2));
+    }
+
+    #[test]
+    fn the_registry_is_the_previous_steps_statuses_in_id_order() {
+        let st = |step, id, x: f64| WheelStatus {
+            step,
+            wheel_id: id,
+            valid: WheelStatus::VALID_MOMENTUM,
+            axis_b: [x, 0.0, 1.0],
+            ..WheelStatus::default()
+        };
+        let mut r = Registry::default();
+        assert!(r.entries_of_step([], 0).is_empty());
+        // Step 1: the statuses of step 0 arrived out of id order, one wheel already sent step 1.
+        let got = r.entries_of_step([st(0, 4, 0.4), st(0, 2, 0.2), st(1, 4, 0.4)], 1);
+        assert_eq!(got, [(2, [0.2, 0.0, 1.0]), (4, [0.4, 0.0, 1.0])]);
+        // Step 2: the early status of step 1 was kept; a duplicate id counts once; a late
+        // status of step 0 is dropped.
+        let got = r
+            .entries_of_step([st(1, 2, 0.2), st(1, 2, 9.0), st(0, 7, 0.7)], 2)
+            .to_vec();
+        assert_eq!(got, [(2, [0.2, 0.0, 1.0]), (4, [0.4, 0.0, 1.0])]);
+        // Step 3: nobody sent step 2 (every wheel left): an empty registry, nothing stale.
+        assert!(r.entries_of_step([], 3).is_empty());
     }
 }

@@ -512,3 +512,58 @@ fn blind_nodes_adapt_to_the_pseudo_inverse_rows_without_knowing_each_other() {
         assert!((row - expected).norm() < ROW_TOL, "{row} vs {expected}");
     }
 }
+
+/// Eq. 146 by hand as [`hand_torque`], for another diagonal inertia and gain set.
+fn hand_torque_with(j_diag: [f64; 3], omega_n: f64, zeta: f64) -> Vector3<f64> {
+    let dq = axis_angle(DQ_AXIS, DQ_ANGLE_RAD);
+    let v = Vector3::new(dq[0], dq[1], dq[2]);
+    let w_local = vec3(&OMEGA_EST) - vec3(&OMEGA_REF);
+    Vector3::from_fn(|i, _| {
+        let kp = 2.0 * j_diag[i] * omega_n * omega_n;
+        let kd = 2.0 * j_diag[i] * zeta * omega_n;
+        kp * v[i] + kd * (1.0 + v.norm_squared()) * w_local[i]
+    })
+}
+
+/// The node remembers its gains between steps: a new inertia estimate, `ω_n` or `ζ` on the bus
+/// takes effect at once, a refused inertia holds, and a valid one afterwards regulates again.
+#[test]
+fn gains_follow_every_change_of_the_bus_inertia_and_gain_set() {
+    let axis = [0.866_025_403_784_438_6, 0.0, 0.5];
+    let mut node = WheelNode::new(&config(axis, 1.0)).unwrap();
+    let tm = telemetry(0.0, WheelHealth::Ok);
+    let w = vec3(&axis).normalize();
+    let deployed = [2.5, 6.1, 5.0];
+    let cases = [
+        (J_DIAG_KG_M2, OMEGA_N_RAD_S, ZETA),
+        (J_DIAG_KG_M2, OMEGA_N_RAD_S, ZETA),
+        (deployed, OMEGA_N_RAD_S, ZETA),
+        (deployed, 0.01, ZETA),
+        (deployed, 0.01, 3.0),
+        (J_DIAG_KG_M2, OMEGA_N_RAD_S, ZETA),
+    ];
+    for (k, (j_diag, wn, zeta)) in cases.into_iter().enumerate() {
+        let mut b = bus();
+        b.inertia_est_kg_m2 = [0.0; 9];
+        (0..3).for_each(|i| b.inertia_est_kg_m2[4 * i] = j_diag[i]);
+        b.omega_n_rad_s = wn;
+        b.zeta = zeta;
+        let out = run(&mut node, Some(&b), Some(&tm));
+        let expected = w.dot(&hand_torque_with(j_diag, wn, zeta));
+        assert!(
+            (out.command.torque_cmd_nm - expected).abs() <= HAND_REL_TOL * expected.abs(),
+            "case {k}: {} vs {expected}",
+            out.command.torque_cmd_nm
+        );
+        // A refused (indefinite) inertia in between: hold, remember nothing.
+        let mut bad = b;
+        bad.inertia_est_kg_m2[8] = -1.0;
+        let out = run(&mut node, Some(&bad), Some(&tm));
+        assert_eq!(
+            out.report.hold,
+            Some(HoldReason::BadAttitudeData),
+            "case {k}"
+        );
+        assert_eq!(out.command.torque_cmd_nm, 0.0);
+    }
+}
