@@ -15,7 +15,10 @@
 //! - Events are only wake-ups: every [`Publisher::send`] publishes the sample and then notifies the
 //!   service's companion event service (same name, event pattern); a waiting subscriber drains its
 //!   listener (NOTES §5: a listener that is not drained keeps firing) and then drains its
-//!   subscriber.
+//!   subscriber. A [`BusNode::polled_subscriber`] has no listener: the node reads it once its
+//!   causally last input, waited for with [`Subscriber::wait_for_arrival`], has arrived, so a
+//!   process wakes once per step rather than once per input (the order is argued in
+//!   `adcs_node_common`, "Wake-ups").
 //! - No sample is lost: services are created without safe overflow and with the
 //!   `RetryUntilDelivered` back-pressure strategy, so a slow consumer (the recorder) throttles its
 //!   producer instead of losing data. A back-pressure handler gives up after

@@ -257,24 +257,26 @@ impl Registry {
         &self.entries
     }
 
-    /// Drains `sub` and returns the registry of step `k` (call it once `AttitudeBus(k)` is in).
+    /// Drains `sub` and returns the registry of step `k` (call it once `ModeState(k)` is in).
     fn of_step(
         &mut self,
         sub: &mut adcs_bus::Subscriber<'_, WheelStatus>,
         k: u64,
     ) -> Result<&[RegistryEntry], NodeError> {
-        let received = drain(sub)?;
-        Ok(self.entries_of_step(received, k))
+        self.receive_from(sub)?;
+        Ok(self.entries_of_step([], k))
     }
-}
 
-/// Every status waiting on `sub`.
-fn drain(sub: &mut adcs_bus::Subscriber<'_, WheelStatus>) -> Result<Vec<WheelStatus>, NodeError> {
-    let mut out = Vec::new();
-    while let Some(m) = sub.receive()? {
-        out.push(m);
+    /// Moves every status waiting on `sub` into the stash (no allocation once it has grown).
+    fn receive_from(
+        &mut self,
+        sub: &mut adcs_bus::Subscriber<'_, WheelStatus>,
+    ) -> Result<(), NodeError> {
+        while let Some(m) = sub.receive()? {
+            self.stash.push(m);
+        }
+        Ok(())
     }
-    Ok(out)
 }
 
 /// Announces a hot-plugged wheel and returns the step at which the plant put it on the bus.
@@ -298,9 +300,9 @@ fn join(
     let mut first_after = None;
     loop {
         if let Some((sub, registry)) = &mut statuses {
-            let received = drain(sub)?;
-            let newest = received.iter().map(|m| m.step).max().unwrap_or(0);
-            registry.take(received, newest);
+            registry.receive_from(sub)?;
+            let newest = registry.stash.iter().map(|m| m.step).max().unwrap_or(0);
+            registry.take([], newest);
         }
         match membership.receive()? {
             Some(m) if m.valid & Membership::VALID_MEMBERSHIP != 0 => {
