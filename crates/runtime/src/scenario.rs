@@ -569,6 +569,20 @@ impl Scenario {
                 "is 0; expected >= 1".into(),
             ));
         }
+        // `adcs scenario check` refuses what the recorder would (RecordingSpec::every_steps).
+        for (field, period_s) in [
+            ("recording.bus_period_s", self.recording.bus_period_s),
+            ("recording.view_period_s", self.recording.view_period_s),
+        ] {
+            if let Some(p) = period_s
+                && !(p.is_finite() && p > 0.0)
+            {
+                return Err(bad(
+                    field,
+                    format!("is {p}; expected a positive number of seconds"),
+                ));
+            }
+        }
         let mut names: Vec<&str> = Vec::new();
         let mut ids: Vec<u32> = Vec::new();
         let mut all_wheels: Vec<&WheelSpec> = self.devices.wheels.iter().collect();
@@ -913,6 +927,21 @@ mod tests {
         );
         let e = Scenario::parse("s.toml", &text).unwrap_err().to_string();
         assert!(e.starts_with("s.toml: control.target_q_bi: "), "{e}");
+    }
+
+    #[test]
+    fn recording_periods_must_be_positive() {
+        for bad_period in ["0.0", "-10.0", "nan"] {
+            let text = format!("{ROLL30_SCENARIO}\n[recording]\nview_period_s = {bad_period}\n");
+            let e = Scenario::parse("s.toml", &text).unwrap_err().to_string();
+            assert!(
+                e.starts_with("s.toml: recording.view_period_s: "),
+                "{bad_period}: {e}"
+            );
+        }
+        let text = format!("{ROLL30_SCENARIO}\n[recording]\nbus_period_s = 10.0\n");
+        let s = Scenario::parse("s.toml", &text).unwrap();
+        assert_eq!(s.recording.bus_period_s, Some(10.0));
     }
 
     #[test]
