@@ -205,3 +205,41 @@ fn the_one_hour_variant_over_ipc_is_bit_identical_to_inproc() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Seeds whose satellite ran its battery flat while tumbling stowed and never recovered,
+/// before the survival mode and the power budget of `docs/power.md` (issue 16).
+const SEEDS_THAT_USED_TO_DIE: [u64; 9] = [4, 7, 8, 10, 12, 13, 14, 15, 19];
+
+#[test]
+fn the_mission_passes_its_requirements_for_the_seeds_that_used_to_die() {
+    let file = scenario("infante_mission.toml");
+    // Two at a time: the default test run has two cores.
+    for pair in SEEDS_THAT_USED_TO_DIE.chunks(2) {
+        let children: Vec<_> = pair
+            .iter()
+            .map(|seed| {
+                let dir = out_dir(&format!("mission-seed{seed}"));
+                let child = std::process::Command::new(env!("CARGO_BIN_EXE_adcs"))
+                    .args(["run", &file, "--seed", &seed.to_string(), "--out"])
+                    .arg(&dir)
+                    .stdout(std::process::Stdio::piped())
+                    .stderr(std::process::Stdio::piped())
+                    .spawn()
+                    .expect("adcs starts");
+                (seed, dir, child)
+            })
+            .collect();
+        for (seed, dir, out) in children {
+            let out = out.wait_with_output().expect("adcs runs");
+            let what = format!("seed {seed}: {}", describe(&["run", "--seed"], &out));
+            assert_eq!(out.status.code(), Some(0), "{what}");
+            let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json");
+            let s: serde_json::Value = serde_json::from_str(&text).expect("JSON");
+            assert_eq!(s["verdict"], "pass", "{what}");
+            let reqs = s["requirements"].as_array().expect("requirements");
+            assert_eq!(reqs.len(), 7, "{what}");
+            assert!(reqs.iter().all(|r| r["pass"] == true), "{what}");
+            let _ = std::fs::remove_dir_all(&dir);
+        }
+    }
+}

@@ -225,3 +225,102 @@ fn report_writes_every_figure_and_an_html_page() {
         "summary metrics in the page"
     );
 }
+
+/// The roll30 scenario with `[[requirements]]` appended.
+fn roll30_with(requirements: &str) -> String {
+    let text = std::fs::read_to_string(scenario("roll30.toml")).unwrap();
+    format!("{text}\n{requirements}")
+}
+
+#[test]
+fn a_failed_requirement_exits_3_and_the_verdict_is_written() {
+    let dir = out_dir("requirements");
+    std::fs::create_dir_all(&dir).unwrap();
+    // One requirement the 30° roll meets (it settles) and one it cannot (a zero error).
+    let path = dir.join("roll30_req.toml");
+    std::fs::write(
+        &path,
+        roll30_with(
+            "[[requirements]]\nmetric = \"pointing_last_quarter_max_deg\"\nmax = 0.1\n\n\
+             [[requirements]]\nmetric = \"pointing_max_deg\"\nmax = 0.0\n",
+        ),
+    )
+    .unwrap();
+    let (p, d) = (path.to_string_lossy(), dir.join("out"));
+    let d = d.to_string_lossy();
+    let args = ["run", &p, "--out", &d];
+    let out = adcs(&args);
+    let what = describe(&args, &out);
+    assert_eq!(out.status.code(), Some(3), "{what}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("requirement pointing_last_quarter_max_deg <= 0.1: ")
+            && stdout.contains("requirement pointing_max_deg <= 0: "),
+        "{what}"
+    );
+    assert!(
+        stdout.contains("verdict: FAIL (1 of 2 requirements held)"),
+        "{what}"
+    );
+    assert!(
+        String::from_utf8_lossy(&out.stderr)
+            .contains("1 of 2 requirements failed: pointing_max_deg"),
+        "{what}"
+    );
+    let s = summary(&dir.join("out"));
+    assert_eq!(s["verdict"], "fail");
+    let r = s["requirements"].as_array().expect("requirements");
+    assert_eq!(
+        (r[0]["pass"].clone(), r[1]["pass"].clone()),
+        (true.into(), false.into())
+    );
+    // The value written is the summary's own figure.
+    assert_eq!(r[1]["value"], s["pointing_error"]["max_deg"]);
+
+    // Without the impossible one the run passes and exits 0.
+    std::fs::write(
+        &path,
+        roll30_with("[[requirements]]\nmetric = \"pointing_last_quarter_max_deg\"\nmax = 0.1\n"),
+    )
+    .unwrap();
+    let out = adcs(&args);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&args, &out));
+    assert_eq!(summary(&dir.join("out"))["verdict"], "pass");
+}
+
+#[test]
+fn a_bad_requirement_is_refused_by_check_and_run_with_the_field() {
+    let dir = out_dir("bad-requirements");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad.toml");
+    let p = path.to_string_lossy().to_string();
+    for (req, expected) in [
+        (
+            "[[requirements]]\nmetric = \"sar1_max_pointing_error_deg\"\nmax = 0.25\n",
+            "requirements[0].metric: `sar1_max_pointing_error_deg` is not a run metric of this scenario",
+        ),
+        (
+            "[[requirements]]\nmetric = \"pointing_max_deg\"\nmin = 2.0\nmax = 1.0\n",
+            "requirements[0]: `min` (2) is above `max` (1); expected min <= max",
+        ),
+        (
+            "[[requirements]]\nmetric = \"pointing_max_deg\"\n",
+            "requirements[0]: has neither `max` nor `min`",
+        ),
+        (
+            "[[requirements]]\nmetric = \"pointing_max_deg\"\nmax = nan\n",
+            "requirements[0]: `max` is NaN; expected a finite number",
+        ),
+    ] {
+        std::fs::write(&path, roll30_with(req)).unwrap();
+        for args in [vec!["scenario", "check", &p], vec!["run", &p, "--out", &p]] {
+            let out = adcs(&args);
+            let what = describe(&args, &out);
+            assert_eq!(out.status.code(), Some(2), "{what}");
+            assert!(
+                String::from_utf8_lossy(&out.stderr).contains(&format!("bad.toml: {expected}")),
+                "{what}"
+            );
+        }
+    }
+}

@@ -3,7 +3,8 @@
 //! Exit codes (documented in the README):
 //! - 0: success;
 //! - 1: the run itself failed (a model refused a state, an I/O error while writing);
-//! - 2: bad input: unknown flag, unparsable number, invalid value, malformed input file.
+//! - 2: bad input: unknown flag, unparsable number, invalid value, malformed input file;
+//! - 3: the run ran to the end but a requirement of the scenario (`[[requirements]]`) failed.
 
 mod analyze;
 mod bench;
@@ -25,6 +26,8 @@ use std::process::ExitCode;
 pub const EXIT_RUN_FAILED: u8 = 1;
 /// Exit code for bad input (also what clap uses for usage errors).
 pub const EXIT_BAD_INPUT: u8 = 2;
+/// Exit code for a run that ran but failed a requirement.
+pub const EXIT_REQUIREMENT_FAILED: u8 = 3;
 
 /// A failure, classified by whose fault it is.
 #[derive(Debug)]
@@ -33,6 +36,8 @@ pub enum Failure {
     Input(String),
     /// Something went wrong while running: exit code 1.
     Run(String),
+    /// The run ran to the end but a requirement failed: exit code 3.
+    Requirement(String),
 }
 
 impl Failure {
@@ -40,6 +45,7 @@ impl Failure {
         match self {
             Failure::Input(_) => EXIT_BAD_INPUT,
             Failure::Run(_) => EXIT_RUN_FAILED,
+            Failure::Requirement(_) => EXIT_REQUIREMENT_FAILED,
         }
     }
 }
@@ -47,7 +53,7 @@ impl Failure {
 impl std::fmt::Display for Failure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Failure::Input(m) | Failure::Run(m) => f.write_str(m),
+            Failure::Input(m) | Failure::Run(m) | Failure::Requirement(m) => f.write_str(m),
         }
     }
 }

@@ -1,6 +1,7 @@
 //! `adcs run` and `adcs scenario check`.
 
 use super::Failure;
+use adcs_runtime::requirements::RequirementResult;
 use adcs_runtime::{
     Engine, Fanout, MISSION_SCENARIO, MISSION_SCENARIO_NAME, Metrics, Observer, Recorder, Scenario,
     StepMessages, Summary,
@@ -289,29 +290,14 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         error,
     } = outcome;
     // Whatever happened, write what we have: nothing is lost.
-    let steps = metrics.samples.len() as u64;
-    let summary = Summary {
-        scenario: name.clone(),
-        transport: format!("{:?}", args.transport).to_lowercase(),
-        seed: scenario.simulation.seed,
-        steps,
-        completed: steps == scenario.steps(),
-        sim_time_s: steps as f64 * scenario.simulation.dt_s,
-        wall_time_s: wall_s,
-        steps_per_s: steps as f64 / wall_s.max(1e-9),
-        membership: metrics.membership.clone(),
-        mode_transitions: metrics.mode_transitions.clone(),
-        pointing_error: metrics.stats(|s| s.pointing_error_deg),
-        estimation_error: metrics.stats(|s| s.estimation_error_deg),
-        maneuver: last_attitude_step(&scenario).and_then(|(t, from, to)| {
-            adcs_runtime::summary::maneuver_stats(&metrics.samples, t, from, to)
-        }),
-        mission: adcs_runtime::mission::mission_summary(
-            &scenario,
-            &metrics.samples,
-            &metrics.mission,
-        ),
-    };
+    let summary = Summary::of_run(
+        &name,
+        &format!("{:?}", args.transport).to_lowercase(),
+        &scenario,
+        &metrics,
+        wall_s,
+    );
+    let steps = summary.steps;
     let json = serde_json::to_string_pretty(&summary)
         .map_err(|e| Failure::Run(format!("summary: {e}")))?;
     let write = |file: &str, text: &str| {
@@ -334,23 +320,42 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             steps, summary.sim_time_s, summary.steps_per_s
         ),
     )?;
-    if let Some(p) = summary.pointing_error {
-        line(
-            &mut stdout,
-            format!(
-                "pointing error: final {:.4}°, max {:.3}°, last quarter max {:.4}° rms {:.4}°",
-                p.final_deg, p.max_deg, p.max_last_quarter_deg, p.rms_last_quarter_deg
-            ),
-        )?;
-    }
-    if let Some(p) = summary.estimation_error {
-        line(
-            &mut stdout,
-            format!(
-                "estimation error: final {:.4}°, max {:.3}°, last quarter max {:.4}° rms {:.4}°",
-                p.final_deg, p.max_deg, p.max_last_quarter_deg, p.rms_last_quarter_deg
-            ),
-        )?;
+    // A mission's whole-run error includes the tumbling and the 30° SAR slews, which say
+    // nothing about the control: its headline is the error while regulating, outside the slews.
+    let regulating = summary
+        .mission
+        .as_ref()
+        .map(|m| (m.pointing_while_regulating, m.estimation_while_regulating));
+    if let Some((pointing, estimation)) = regulating {
+        for (what, s) in [("pointing", pointing), ("estimation", estimation)] {
+            line(
+                &mut stdout,
+                match s {
+                    Some(s) => format!(
+                        "{what} error while pointing (stand-by and SAR once acquired, outside slews: {:.1} % of the run): max {:.3}°, rms {:.4}°",
+                        s.fraction_of_steps * 100.0,
+                        s.max_deg,
+                        s.rms_deg
+                    ),
+                    None => format!("{what} error: never pointing"),
+                },
+            )?;
+        }
+    } else {
+        for (what, s) in [
+            ("pointing", summary.pointing_error),
+            ("estimation", summary.estimation_error),
+        ] {
+            if let Some(p) = s {
+                line(
+                    &mut stdout,
+                    format!(
+                        "{what} error: final {:.4}°, max {:.3}°, last quarter max {:.4}° rms {:.4}°",
+                        p.final_deg, p.max_deg, p.max_last_quarter_deg, p.rms_last_quarter_deg
+                    ),
+                )?;
+            }
+        }
     }
     if let Some(mission) = &summary.mission {
         for text in mission_lines(mission) {
@@ -366,6 +371,9 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             ),
         )?;
     }
+    for text in requirement_lines(&summary.requirements) {
+        line(&mut stdout, text)?;
+    }
     line(
         &mut stdout,
         format!(
@@ -376,7 +384,62 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     if !summary.completed {
         return Err(Failure::Run("stopped before the end (Ctrl-C)".into()));
     }
+    let failed: Vec<&str> = summary
+        .requirements
+        .iter()
+        .filter(|r| !r.pass)
+        .map(|r| r.metric.as_str())
+        .collect();
+    if !failed.is_empty() {
+        return Err(Failure::Requirement(format!(
+            "{name}: {} of {} requirements failed: {}",
+            failed.len(),
+            summary.requirements.len(),
+            failed.join(", ")
+        )));
+    }
     Ok(())
+}
+
+/// One line per evaluated requirement, then the verdict (nothing without requirements).
+fn requirement_lines(results: &[RequirementResult]) -> Vec<String> {
+    if results.is_empty() {
+        return Vec::new();
+    }
+    let mut out: Vec<String> = results
+        .iter()
+        .map(|r| {
+            let req = adcs_runtime::requirements::Requirement {
+                metric: r.metric.clone(),
+                min: r.min,
+                max: r.max,
+            };
+            format!(
+                "requirement {} {}: {} {}",
+                r.metric,
+                req.bound_text(),
+                r.value.map_or("no value".to_string(), |v| {
+                    if v.fract() == 0.0 && v.abs() < 1e15 {
+                        format!("{v:.0}")
+                    } else {
+                        format!("{v:.4}")
+                    }
+                }),
+                if r.pass { "pass" } else { "FAIL" }
+            )
+        })
+        .collect();
+    let held = results.iter().filter(|r| r.pass).count();
+    out.push(format!(
+        "verdict: {} ({held} of {} requirements held)",
+        if held == results.len() {
+            "pass"
+        } else {
+            "FAIL"
+        },
+        results.len()
+    ));
+    out
 }
 
 /// `adcs run --transport ipc`: the launcher of the node processes.
@@ -1330,31 +1393,20 @@ pub mod control {
     }
 }
 
-/// The scenario's last `attitude` event as `(t_s, previous target, new target)` (LVLH 1-2-3
-/// degrees), for the manoeuvre figures of `summary.json`.
-fn last_attitude_step(scenario: &Scenario) -> Option<(f64, [f64; 3], [f64; 3])> {
-    let mut target = scenario.control.target_euler123_deg;
-    let mut last = None;
-    let mut events: Vec<_> = scenario.timeline.iter().collect();
-    events.sort_by(|a, b| a.t_s().total_cmp(&b.t_s()));
-    for e in events {
-        if let adcs_runtime::scenario::TimelineEvent::Attitude { t_s, euler123_deg } = e {
-            last = Some((*t_s, target, *euler123_deg));
-            target = *euler123_deg;
-        }
-    }
-    last
-}
-
 /// The mission figures of `summary.json` (thesis ch. 12) as lines for the terminal.
 fn mission_lines(m: &adcs_runtime::mission::MissionSummary) -> Vec<String> {
     let hours = |t: Option<f64>| t.map_or("never".to_string(), |t| format!("{:.2} h", t / 3600.0));
+    let at = |what: &str, t: Option<f64>| {
+        t.map_or(format!("not {what}"), |t| {
+            format!("{what} at {:.2} h", t / 3600.0)
+        })
+    };
     let deg = |d: Option<f64>| d.map_or("-".to_string(), |d| format!("{d:.3}°"));
     let mut out = vec![format!(
-        "mission: detumbled at {} (thesis: about 8 h); panels deployed at {}, outer magnetometer at {}; regulating {:.1} % of the time",
-        hours(m.detumbled_t_s),
-        hours(m.panels_deployed_t_s),
-        hours(m.outer_mag_deployed_t_s),
+        "mission: {} (thesis: about 8 h); panels {}, outer magnetometer {}; regulating {:.1} % of the time",
+        at("detumbled", m.detumbled_t_s),
+        at("deployed", m.panels_deployed_t_s),
+        at("deployed", m.outer_mag_deployed_t_s),
         m.regulation_fraction * 100.0
     )];
     for scan in &m.scans {
@@ -1388,7 +1440,10 @@ fn mission_lines(m: &adcs_runtime::mission::MissionSummary) -> Vec<String> {
         ));
     }
     if let (Some(min), Some(last)) = (m.min_battery_level, m.final_battery_level) {
-        out.push(format!("battery: lowest {min:.4}, final {last:.3}"));
+        out.push(format!(
+            "battery: lowest {min:.4}, final {last:.3}, empty for {:.0} s",
+            m.battery_empty_s
+        ));
     }
     out
 }

@@ -16,7 +16,7 @@
 //! a shared counter; results are written per run and merged in index order.
 
 use crate::disperse::{self, Dispersion};
-use crate::metrics::{WheelFigures, all_metric_columns, evaluate};
+use crate::metrics::{WheelFigures, all_metric_columns, evaluate, metric_columns};
 use crate::results::{
     RESULT_FORMAT, RunResult, RunState, RunStatus, read_state, result_path, write_atomic,
 };
@@ -148,21 +148,33 @@ fn load_parts(
     let dispersions = disperse::resolve(&spec.dispersions, &scenario).map_err(|(i, m)| {
         McError::Input(format!("{spec_file}: {prefix}dispersions[{i}].target: {m}"))
     })?;
-    let columns = all_metric_columns(&spec);
-    for (i, r) in spec.requirements.iter().enumerate() {
-        if !columns.contains(&r.metric) || r.metric == "success" {
+    let mut columns = metric_columns(&spec.metrics);
+    columns.extend(adcs_runtime::requirements::metric_names(&scenario));
+    for (i, m) in spec.metrics.run_metrics.iter().enumerate() {
+        if !columns.contains(m) {
             return Err(McError::Input(format!(
-                "{spec_file}: {prefix}requirements[{i}].metric: `{}` is not a metric column; expected one of {}",
-                r.metric,
-                columns
-                    .iter()
-                    .filter(|c| *c != "success")
-                    .cloned()
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                "{spec_file}: {prefix}metrics.run_metrics[{i}]: `{m}` is not a run metric of the scenario; expected one of {}",
+                adcs_runtime::requirements::metric_names(&scenario).join(", ")
             )));
         }
     }
+    for (i, r) in spec.requirements.iter().enumerate() {
+        let field = format!("{spec_file}: {prefix}requirements[{i}]");
+        if !columns.contains(&r.metric) {
+            return Err(McError::Input(format!(
+                "{field}.metric: `{}` is not a metric column or run metric; expected one of {}",
+                r.metric,
+                columns.join(", ")
+            )));
+        }
+        r.check_bounds()
+            .map_err(|m| McError::Input(format!("{field}: {m}")))?;
+    }
+    // The scenario's own `[[requirements]]` hold in every run of the campaign too (declared
+    // once, in the scenario; already checked by `Scenario::parse`).
+    let mut spec = spec;
+    spec.requirements
+        .splice(0..0, scenario.requirements.iter().cloned());
     Ok((scenario, spec, dispersions))
 }
 
@@ -373,7 +385,9 @@ impl Campaign {
             };
             let completed = steps == scenario.steps();
             let mut values: Vec<Option<f64>> = drawn.into_iter().map(Some).collect();
-            values.extend(evaluate(&self.spec, &metrics, &wheels, completed));
+            values.extend(evaluate(
+                &self.spec, &scenario, &metrics, &wheels, completed,
+            ));
             Ok(values)
         })();
         match outcome {

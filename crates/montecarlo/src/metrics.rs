@@ -20,7 +20,9 @@
 use crate::spec::{CampaignSpec, MetricsSpec};
 use crate::stats::percentile;
 use adcs_messages::{WheelCommand, WheelTelemetry};
-use adcs_runtime::summary::Sample;
+use adcs_runtime::Scenario;
+use adcs_runtime::requirements::run_metrics;
+use adcs_runtime::summary::{Sample, Summary};
 use adcs_runtime::{Metrics, Observer, StepMessages};
 use nalgebra::Vector3;
 
@@ -89,9 +91,26 @@ pub fn metric_columns(spec: &MetricsSpec) -> Vec<String> {
     c
 }
 
-/// Every column a run yields (metrics, then `success` when there are requirements).
+/// The run metrics of `adcs_runtime::requirements` that `[metrics] run_metrics` or a
+/// requirement names and the campaign's own columns do not have (for a mission:
+/// `sar1_max_pointing_error_deg`, …), in that order.
+pub fn run_metric_columns(spec: &CampaignSpec) -> Vec<String> {
+    let own = metric_columns(&spec.metrics);
+    let mut c: Vec<String> = Vec::new();
+    let named = spec.metrics.run_metrics.iter();
+    for m in named.chain(spec.requirements.iter().map(|r| &r.metric)) {
+        if !own.contains(m) && !c.contains(m) && m != "success" {
+            c.push(m.clone());
+        }
+    }
+    c
+}
+
+/// Every column a run yields (metrics, the run metrics the requirements name, then `success`
+/// when there are requirements).
 pub fn all_metric_columns(spec: &CampaignSpec) -> Vec<String> {
     let mut c = metric_columns(&spec.metrics);
+    c.extend(run_metric_columns(spec));
     if !spec.requirements.is_empty() {
         c.push("success".into());
     }
@@ -114,6 +133,7 @@ fn window_values(
 /// scheduled step ran.
 pub fn evaluate(
     spec: &CampaignSpec,
+    scenario: &Scenario,
     metrics: &Metrics,
     wheels: &WheelFigures,
     completed: bool,
@@ -143,8 +163,17 @@ pub fn evaluate(
     v.push(Some(wheels.momentum_peak_nms));
     v.push(Some(wheels.energy_j));
     v.push(Some(wheels.h_total_final_nms));
+    let run_columns = run_metric_columns(spec);
+    if !run_columns.is_empty() {
+        let summary = Summary::of_run("campaign run", "inproc", scenario, metrics, 0.0);
+        let run = run_metrics(scenario, &summary);
+        for c in &run_columns {
+            v.push(run.iter().find(|(n, _)| n == c).and_then(|(_, x)| *x));
+        }
+    }
     if !spec.requirements.is_empty() {
-        let names = metric_columns(m);
+        let mut names = metric_columns(m);
+        names.extend(run_columns);
         let ok = completed
             && spec.requirements.iter().all(|r| {
                 names
@@ -190,7 +219,8 @@ mod tests {
         }
         let wheels = WheelFigures::default();
         let cols = all_metric_columns(&spec);
-        let v = evaluate(&spec, &m, &wheels, true);
+        let scenario = Scenario::parse("roll30", adcs_runtime::ROLL30_SCENARIO).unwrap();
+        let v = evaluate(&spec, &scenario, &m, &wheels, true);
         assert_eq!(cols.len(), v.len());
         let get = |n: &str| v[cols.iter().position(|c| c == n).unwrap()];
         // Rates 3, 2, 1, 0, …: first below 1.0 at t = 3.

@@ -101,6 +101,9 @@ pub struct MetricsSpec {
     pub estimation_windows_s: Vec<[f64; 2]>,
     /// Percentiles (0–100) taken in every window.
     pub percentiles: Vec<f64>,
+    /// Run metrics of `adcs_runtime::requirements` to tabulate as columns (for a mission:
+    /// `detumbled_h`, `battery_min_level`, …); those a requirement names are added anyway.
+    pub run_metrics: Vec<String>,
 }
 
 impl Default for MetricsSpec {
@@ -111,30 +114,13 @@ impl Default for MetricsSpec {
             estimation_windows_s: Vec::new(),
             // Median, 2σ and 3σ equivalents of a normal population.
             percentiles: vec![50.0, 95.0, 99.7],
+            run_metrics: Vec::new(),
         }
     }
 }
 
-/// A requirement on one metric column.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Requirement {
-    /// Metric column name.
-    pub metric: String,
-    /// Largest acceptable value.
-    pub max: Option<f64>,
-    /// Smallest acceptable value.
-    pub min: Option<f64>,
-}
-
-impl Requirement {
-    /// Whether a value meets the requirement (an absent value never does).
-    pub fn met_by(&self, value: Option<f64>) -> bool {
-        value.is_some_and(|v| {
-            !v.is_nan() && self.max.is_none_or(|m| v <= m) && self.min.is_none_or(|m| v >= m)
-        })
-    }
-}
+/// One requirement: the same form as a scenario's `[[requirements]]` (one type, one check).
+pub use adcs_runtime::requirements::Requirement;
 
 /// A whole campaign specification.
 #[derive(Debug, Clone, PartialEq, Default, Deserialize)]

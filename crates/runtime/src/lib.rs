@@ -7,6 +7,7 @@ pub mod lifecycle;
 pub mod mission;
 pub mod recorder;
 pub mod replay;
+pub mod requirements;
 pub mod roles;
 pub mod scenario;
 pub mod summary;

@@ -16,6 +16,9 @@ use serde::Serialize;
 /// Thesis §3: attitude knowledge and control requirement during SAR, 3σ \[deg\].
 pub const SAR_REQUIREMENT_DEG: f64 = 0.25;
 
+/// Thesis §3: control requirement in stand-by \[deg\].
+pub const STANDBY_REQUIREMENT_DEG: f64 = 5.0;
+
 /// How long after a failure its transient is measured \[s\]: two orbits (≈ 2 × 5670 s), long
 /// enough for a night with the coarse gyro only.
 pub const TRANSIENT_WINDOW_S: f64 = 11_400.0;
@@ -111,6 +114,22 @@ pub struct FailureRecord {
     pub pointing_error_before_deg: Option<f64>,
 }
 
+/// Error statistics over the steps flown in stand-by or SAR pointing
+/// ([`MissionSummary::pointing_while_regulating`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RegulatingStats {
+    /// Largest value \[deg\].
+    pub max_deg: f64,
+    /// Root mean square \[deg\].
+    pub rms_deg: f64,
+    /// Share of the run's steps these statistics cover.
+    pub fraction_of_steps: f64,
+}
+
+/// Machine b's manoeuvre (30) and roll-back (60) states (fig. 73): the commanded attitude is a
+/// 30° step, so the pointing error is the slew itself.
+const SLEW_STATES: [u32; 2] = [30, 60];
+
 /// The mission figures of `summary.json`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MissionSummary {
@@ -130,8 +149,17 @@ pub struct MissionSummary {
     pub low_power: Vec<LowPowerRecord>,
     /// The failures of the timeline.
     pub failures: Vec<FailureRecord>,
+    /// Pointing error while pointing in stand-by or SAR: regulation on with the wheels
+    /// powered, outside the SAR slews (machine b in 30 manoeuvre or 60 roll back, where the
+    /// error is the slew itself), once acquired (below [`STANDBY_REQUIREMENT_DEG`] since the
+    /// last start of regulation): what the headline reports.
+    pub pointing_while_regulating: Option<RegulatingStats>,
+    /// Estimation (knowledge) error over the same steps.
+    pub estimation_while_regulating: Option<RegulatingStats>,
     /// Lowest battery level.
     pub min_battery_level: Option<f64>,
+    /// Time with an empty battery (level 0) \[s\].
+    pub battery_empty_s: f64,
     /// Battery level at the end.
     pub final_battery_level: Option<f64>,
     /// Fraction of the steps with regulation on.
@@ -287,6 +315,40 @@ pub fn mission_summary(
         .iter()
         .filter(|m| m.flags & adcs_fsw::modes::FLAG_REGULATION != 0)
         .count();
+    // Steps flown in stand-by or SAR pointing: regulation on with the wheels powered, outside
+    // the SAR slews, once the error has come below the stand-by requirement after each
+    // (re)start of regulation (the acquisition from a tumble or a low-power coast is a slew too).
+    let mut acquired = false;
+    let pointed: Vec<bool> = mission
+        .iter()
+        .zip(samples)
+        .map(|(m, s)| {
+            let flying = m.flags & adcs_fsw::modes::FLAG_REGULATION != 0
+                && m.flags & adcs_fsw::modes::FLAG_WHEELS != 0
+                && !SLEW_STATES.contains(&m.sub_states[1]);
+            acquired = flying
+                && (acquired
+                    || s.pointing_error_deg
+                        .is_some_and(|e| e < STANDBY_REQUIREMENT_DEG));
+            acquired
+        })
+        .collect();
+    let regulating_stats = |pick: fn(&Sample) -> Option<f64>| {
+        let values: Vec<f64> = pointed
+            .iter()
+            .zip(samples)
+            .filter(|(p, _)| **p)
+            .filter_map(|(_, s)| pick(s))
+            .collect();
+        (!values.is_empty()).then(|| RegulatingStats {
+            max_deg: values.iter().copied().fold(0.0, f64::max),
+            rms_deg: (values.iter().map(|e| e * e).sum::<f64>() / values.len() as f64).sqrt(),
+            fraction_of_steps: values.len() as f64 / mission.len() as f64,
+        })
+    };
+    let pointing_while_regulating = regulating_stats(|s| s.pointing_error_deg);
+    let estimation_while_regulating = regulating_stats(|s| s.estimation_error_deg);
+    let empty_steps = mission.iter().filter(|m| m.battery_level == 0.0).count();
     Some(MissionSummary {
         detumbled_t_s,
         detumbled_h: detumbled_t_s.map(|s| s / 3600.0),
@@ -296,7 +358,10 @@ pub fn mission_summary(
         scans,
         low_power,
         failures,
+        pointing_while_regulating,
+        estimation_while_regulating,
         min_battery_level: levels.clone().reduce(f64::min),
+        battery_empty_s: empty_steps as f64 * scenario.simulation.dt_s,
         final_battery_level: levels.next_back(),
         regulation_fraction: regulating as f64 / mission.len() as f64,
         transitions,
@@ -342,6 +407,55 @@ mod tests {
         let n = e.run(&mut Null, &stop).unwrap();
         let wall = t0.elapsed().as_secs_f64();
         eprintln!("{n} steps in {wall:.2} s: {:.0} steps/s", n as f64 / wall);
+    }
+
+    #[test]
+    fn the_pointing_headline_skips_tumbling_slews_and_acquisitions() {
+        use adcs_fsw::modes::{FLAG_REGULATION, FLAG_WHEELS};
+        let s = Scenario::parse("m", MISSION_SCENARIO).unwrap();
+        let on = FLAG_REGULATION | FLAG_WHEELS;
+        // (flags, machine b state, error, battery): tumbling (regulation off), acquisition
+        // (on, error still above 5°), pointed, a SAR slew (b30), pointed, the wheels off in
+        // low power (coasting), re-acquisition, pointed.
+        let steps = [
+            (0, 10, 120.0, 0.5),
+            (on, 10, 40.0, 0.5),
+            (on, 10, 2.0, 0.5),
+            (on, 10, 3.0, 0.5),
+            (on, 30, 30.0, 0.5),
+            (on, 10, 4.0, 0.5),
+            (FLAG_REGULATION, 10, 60.0, 0.05),
+            (on, 10, 9.0, 0.0),
+            (on, 10, 1.0, 0.3),
+        ];
+        let samples: Vec<Sample> = steps
+            .iter()
+            .enumerate()
+            .map(|(i, x)| sample(i as f64, x.2))
+            .collect();
+        let mission: Vec<MissionSample> = steps
+            .iter()
+            .map(|&(flags, b, _, battery_level)| {
+                let mut sub_states = [0; 8];
+                sub_states[1] = b;
+                MissionSample {
+                    flags,
+                    sub_states,
+                    fired: 0,
+                    battery_level,
+                    status: 0,
+                }
+            })
+            .collect();
+        let m = mission_summary(&s, &samples, &mission).unwrap();
+        let p = m.pointing_while_regulating.unwrap();
+        // Counted: 2, 3, 4 and 1 (the acquisitions at 40° and 9° and the slew are not).
+        assert_eq!(p.max_deg, 4.0);
+        assert_eq!(p.rms_deg, ((4.0 + 9.0 + 16.0 + 1.0) / 4.0f64).sqrt());
+        assert_eq!(p.fraction_of_steps, 4.0 / 9.0);
+        // One step at exactly zero charge.
+        assert_eq!(m.battery_empty_s, 1.0);
+        assert!(m.estimation_while_regulating.is_none());
     }
 
     #[test]

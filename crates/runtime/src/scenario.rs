@@ -489,6 +489,10 @@ pub struct Scenario {
     /// the defaults of [`crate::recorder::RecordingSpec`]).
     #[serde(default)]
     pub recording: crate::recorder::RecordingSpec,
+    /// `[[requirements]]`: what must hold at the end of the run (a run metric of
+    /// [`crate::requirements`] and a `max` and/or `min`); `adcs run` exits 3 when one fails.
+    #[serde(default)]
+    pub requirements: Vec<crate::requirements::Requirement>,
 }
 
 /// The 30° roll of thesis figs 50–51 (`scenarios/roll30.toml`), embedded for tests and examples.
@@ -581,6 +585,23 @@ impl Scenario {
                     field,
                     format!("is {p}; expected a positive number of seconds"),
                 ));
+            }
+        }
+        if !self.requirements.is_empty() {
+            let known = crate::requirements::metric_names(self);
+            for (i, r) in self.requirements.iter().enumerate() {
+                let field = format!("requirements[{i}]");
+                if !known.contains(&r.metric) {
+                    return Err(bad(
+                        &format!("{field}.metric"),
+                        format!(
+                            "`{}` is not a run metric of this scenario; expected one of {}",
+                            r.metric,
+                            known.join(", ")
+                        ),
+                    ));
+                }
+                r.check_bounds().map_err(|m| bad(&field, m))?;
             }
         }
         let mut names: Vec<&str> = Vec::new();

@@ -7,6 +7,7 @@
 //!   way the thesis plots its manoeuvres (figs 50–55).
 
 use crate::engine::{Observer, StepMessages};
+use crate::scenario::Scenario;
 use adcs_attitude::{EulerSequence, from_thesis, matrix_to_euler, rotation_angle};
 use adcs_environment::frames::gci_to_lvlh;
 use adcs_messages::{AttitudeBus, MembershipChange};
@@ -365,6 +366,62 @@ pub struct Summary {
     /// otherwise): [`crate::mission::mission_summary`].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub mission: Option<crate::mission::MissionSummary>,
+    /// The scenario's `[[requirements]]`, evaluated at the end of the run.
+    pub requirements: Vec<crate::requirements::RequirementResult>,
+    /// `pass` when the run completed and every requirement held, else `fail`.
+    pub verdict: crate::requirements::Verdict,
+}
+
+impl Summary {
+    /// The summary of a run of `scenario` (named `name` in messages) over `transport`, from
+    /// its metrics, with the scenario's requirements evaluated
+    /// ([`crate::requirements::judge`]).
+    pub fn of_run(
+        name: &str,
+        transport: &str,
+        scenario: &Scenario,
+        metrics: &Metrics,
+        wall_s: f64,
+    ) -> Self {
+        let steps = metrics.samples.len() as u64;
+        let mut summary = Summary {
+            scenario: name.to_string(),
+            transport: transport.to_string(),
+            seed: scenario.simulation.seed,
+            steps,
+            completed: steps == scenario.steps(),
+            sim_time_s: steps as f64 * scenario.simulation.dt_s,
+            wall_time_s: wall_s,
+            steps_per_s: steps as f64 / wall_s.max(1e-9),
+            membership: metrics.membership.clone(),
+            mode_transitions: metrics.mode_transitions.clone(),
+            pointing_error: metrics.stats(|s| s.pointing_error_deg),
+            estimation_error: metrics.stats(|s| s.estimation_error_deg),
+            maneuver: last_attitude_step(scenario)
+                .and_then(|(t, from, to)| maneuver_stats(&metrics.samples, t, from, to)),
+            mission: crate::mission::mission_summary(scenario, &metrics.samples, &metrics.mission),
+            requirements: Vec::new(),
+            verdict: crate::requirements::Verdict::Fail,
+        };
+        crate::requirements::judge(scenario, &mut summary);
+        summary
+    }
+}
+
+/// The scenario's last `attitude` event as `(t_s, previous target, new target)` (LVLH 1-2-3
+/// degrees), for the manoeuvre figures of `summary.json`.
+fn last_attitude_step(scenario: &Scenario) -> Option<(f64, [f64; 3], [f64; 3])> {
+    let mut target = scenario.control.target_euler123_deg;
+    let mut last = None;
+    let mut events: Vec<_> = scenario.timeline.iter().collect();
+    events.sort_by(|a, b| a.t_s().total_cmp(&b.t_s()));
+    for e in events {
+        if let crate::scenario::TimelineEvent::Attitude { t_s, euler123_deg } = e {
+            last = Some((*t_s, target, *euler123_deg));
+            target = *euler123_deg;
+        }
+    }
+    last
 }
 
 /// Thesis §10.2, fig. 62: "the maneuver is considered complete when the control error is less
