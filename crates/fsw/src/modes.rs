@@ -83,6 +83,10 @@ pub const FLAG_SAR_STATUS: u32 = 1 << 17;
 pub const FLAG_ECLIPSE: u32 = 1 << 18;
 /// `pre_eclipse_status` (on-board, echoed for the record).
 pub const FLAG_PRE_ECLIPSE: u32 = 1 << 19;
+/// Survival: the ADCS is in a "no power" state (machine a in
+/// [`machines::SURVIVAL_STATES`]) and asks the platform to shed to its survival load
+/// (`[power] loads.survival_base_w`).
+pub const FLAG_SURVIVAL: u32 = 1 << 20;
 
 pub mod machines;
 

@@ -283,7 +283,7 @@ pub const DEFAULT_ENVIRONMENT_UPDATE_PERIOD_S: f64 = 10.0;
 /// What the flight software asks of the hardware at the end of a step (thesis table 9: sensor
 /// flags, magnetometer choice, deployment flags; actuators off in low power). Applied by
 /// [`Plant::apply_requests`] and taking effect from the next step on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct DeviceRequests {
     /// Coarse gyro powered.
     pub gyro_coarse: bool,
@@ -305,6 +305,8 @@ pub struct DeviceRequests {
     pub deploy_panels: bool,
     /// Deploy the outer magnetometer (`outer_mag_deploy_flag`).
     pub deploy_outer_mag: bool,
+    /// The platform sheds to its survival load (`[power] loads.survival_base_w`).
+    pub survival: bool,
 }
 
 /// A deployable part.
@@ -403,6 +405,8 @@ pub struct Plant {
     /// Deployables whose deployment is scripted to fail, sorted.
     deploy_faults: Vec<Deployable>,
     wheels_powered: bool,
+    /// The platform is shed to its survival base load.
+    survival: bool,
     last_power: PowerSample,
 }
 
@@ -522,6 +526,7 @@ impl Plant {
             outer_mag_deployed: deployed,
             deploy_faults: Vec::new(),
             wheels_powered: true,
+            survival: false,
             last_power: PowerSample::default(),
             setup,
         };
@@ -732,6 +737,7 @@ impl Plant {
             self.set_power(device, on);
         }
         self.wheels_powered = r.wheels;
+        self.survival = r.survival;
         if r.deploy_panels {
             self.deploy_part(Deployable::SolarPanels)?;
         }
@@ -1108,7 +1114,11 @@ impl Plant {
     fn load_w(&self, p: &PowerParams) -> f64 {
         let l = &p.loads;
         let s = &self.setup.sensors;
-        let mut load = l.base_w;
+        let mut load = if self.survival {
+            l.survival_base_w.unwrap_or(l.base_w)
+        } else {
+            l.base_w
+        };
         for (fitted, device, w) in [
             (s.gyro_coarse.is_some(), Device::GyroCoarse, l.gyro_coarse_w),
             (

@@ -241,6 +241,7 @@ fn power() -> adcs_power::PowerParams {
             star_tracker_w: 0.0,
             magnetorquers_w: 0.0,
             wheel_w: 1.0,
+            survival_base_w: Some(3.0),
         },
     }
 }
@@ -272,6 +273,31 @@ fn the_battery_integrates_generation_minus_the_powered_loads() {
     plant.sense().unwrap();
     plant.advance(&[], None).unwrap();
     // Precise gyro off: base 10 + 4 powered wheels × 1 = 14 W.
+    assert_eq!(plant.last_power().load_w, 14.0);
+    // Survival requested: the base sheds to 3 W and the wheels go unpowered, 3 W in all; back
+    // to 14 W once it ends.
+    let survival = DeviceRequests {
+        gyro_coarse: true,
+        mag_inner: true,
+        mag_outer: true,
+        magnetorquers: true,
+        wheels: false,
+        survival: true,
+        ..DeviceRequests::default()
+    };
+    plant.apply_requests(&survival).unwrap();
+    plant.sense().unwrap();
+    plant.advance(&[], None).unwrap();
+    assert_eq!(plant.last_power().load_w, 3.0);
+    plant
+        .apply_requests(&DeviceRequests {
+            survival: false,
+            wheels: true,
+            ..survival
+        })
+        .unwrap();
+    plant.sense().unwrap();
+    plant.advance(&[], None).unwrap();
     assert_eq!(plant.last_power().load_w, 14.0);
 }
 

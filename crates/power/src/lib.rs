@@ -191,6 +191,11 @@ fn default_solar() -> f64 {
 pub struct Loads {
     /// Always-on consumers (computers, radio, heaters) \[W\].
     pub base_w: f64,
+    /// The always-on consumers once the platform has shed to survival at the ADCS' request
+    /// (the OBC in its low-power mode, the receiver only, the battery heater) \[W\]; absent:
+    /// `base_w` (nothing is shed).
+    #[serde(default)]
+    pub survival_base_w: Option<f64>,
     /// Coarse gyro \[W\].
     pub gyro_coarse_w: f64,
     /// Precise gyro \[W\].
@@ -269,6 +274,10 @@ impl PowerParams {
             ("power.loads.star_tracker_w", l.star_tracker_w),
             ("power.loads.magnetorquers_w", l.magnetorquers_w),
             ("power.loads.wheel_w", l.wheel_w),
+            (
+                "power.loads.survival_base_w",
+                l.survival_base_w.unwrap_or(l.base_w),
+            ),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(bad(name, "expected a finite power >= 0 [W]"));

@@ -105,7 +105,7 @@ impl Engine {
         let plant = PlantRole::new(scenario)?;
         let ads = AdsRole::new(scenario)?;
         let modes = ModesRole::for_scenario(scenario)?;
-        let mtq = MtqRole::new()?;
+        let mtq = MtqRole::new(scenario)?;
         let mut engine = Self {
             scenario: scenario.clone(),
             plant,

@@ -615,7 +615,7 @@ pub fn replay(
         }
         NodeSel::Modes => {
             let n = need(&["/sensors", "/attitude", "/modes"]);
-            let mut modes = ModesRole::new().map_err(err)?;
+            let mut modes = ModesRole::for_scenario(scenario).map_err(err)?;
             for k in 0..n {
                 let sensors: SensorFrame = steps.get("/sensors", k)?.unwrap_or_default();
                 let attitude: AttitudeBus = steps.get("/attitude", k)?.unwrap_or_default();
@@ -629,7 +629,7 @@ pub fn replay(
         }
         NodeSel::Mtq => {
             let n = need(&["/sensors", "/attitude", "/modes", "/dipole"]);
-            let mut mtq = MtqRole::new().map_err(err)?;
+            let mut mtq = MtqRole::new(scenario).map_err(err)?;
             for k in 0..n {
                 let sensors: SensorFrame = steps.get("/sensors", k)?.unwrap_or_default();
                 let attitude: AttitudeBus = steps.get("/attitude", k)?.unwrap_or_default();

@@ -83,20 +83,22 @@ pub fn modes_config() -> ModesConfig {
     }
 }
 
-/// The magnetorquer node's configuration: the detumbling gain and duty cycle of thesis table 8
-/// and the Infante coil limits (0.52, 0.52, 1.0) A·m².
-pub fn mtq_config() -> MtqConfig {
+/// The magnetorquer node's configuration: the detumbling law and gain of `[control.detumble]`
+/// and the coil limits of `[devices.magnetorquers]` (defaults: B-dot, k = 8.3765e-3 N m s, the
+/// Infante coils 0.52, 0.52, 1.0 A·m²), on the 2 s / 2 s / 1 s duty cycle of thesis §10.3.
+pub fn mtq_config(scenario: &Scenario) -> MtqConfig {
+    let d = &scenario.control.detumble;
     MtqConfig {
         detumble: DetumbleConfig {
-            law: Default::default(),
-            k_nms: 8.3765e-3,
-            rate_factor: adcs_control::detumble::TABLE8_RATE_FACTOR,
-            epsilon: adcs_control::detumble::TABLE8_EPSILON,
-            omega_max_rad_s: 2000f64.to_radians(),
-            rate_input: Default::default(),
+            law: d.law,
+            k_nms: d.k_nms,
+            rate_factor: d.rate_factor,
+            epsilon: d.epsilon,
+            omega_max_rad_s: d.omega_max_deg_s.to_radians(),
+            rate_input: d.rate_input,
         },
         desaturation: Default::default(),
-        max_dipole_am2: [0.52, 0.52, 1.0],
+        max_dipole_am2: scenario.devices.magnetorquers.max_dipole_am2,
         measure_s: 2.0,
         actuate_s: 2.0,
         dither_s: 1.0,
@@ -564,7 +566,7 @@ impl PlantRole {
         use adcs_fsw::modes::{
             FLAG_COARSE_GYRO, FLAG_INNER_MAG, FLAG_MAGNETORQUERS, FLAG_OUTER_MAG,
             FLAG_OUTER_MAG_DEPLOY, FLAG_PRECISE_GYRO, FLAG_SOLAR_PANELS, FLAG_STAR_TRACKER,
-            FLAG_SUN_SENSOR, FLAG_WHEELS,
+            FLAG_SUN_SENSOR, FLAG_SURVIVAL, FLAG_WHEELS,
         };
         let need = ModeState::VALID_MODES | ModeState::VALID_COMMANDS;
         if modes.valid & need != need {
@@ -584,6 +586,7 @@ impl PlantRole {
                 wheels: f(FLAG_WHEELS),
                 deploy_panels: f(FLAG_SOLAR_PANELS),
                 deploy_outer_mag: f(FLAG_OUTER_MAG_DEPLOY),
+                survival: f(FLAG_SURVIVAL),
             })
             .map_err(|e| step_err(k, &e))
     }
@@ -897,12 +900,13 @@ pub struct MtqRole {
 }
 
 impl MtqRole {
-    /// Builds the magnetorquer node ([`mtq_config`]).
+    /// Builds the magnetorquer node of a scenario ([`mtq_config`]).
     ///
     /// # Errors
     /// The node refuses its configuration.
-    pub fn new() -> Result<Self, RunError> {
-        let mtq = MtqNode::new(&mtq_config()).map_err(|e| RunError::Setup(format!("mtq: {e}")))?;
+    pub fn new(scenario: &Scenario) -> Result<Self, RunError> {
+        let mtq = MtqNode::new(&mtq_config(scenario))
+            .map_err(|e| RunError::Setup(format!("mtq: {e}")))?;
         Ok(Self { mtq })
     }
 

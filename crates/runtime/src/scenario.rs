@@ -284,6 +284,11 @@ pub struct Devices {
     /// Devices switched off at the start.
     #[serde(default)]
     pub off_at_start: Vec<Device>,
+    /// `[devices.magnetorquers]`: the coils' per-axis dipole limits, seen by the plant (the
+    /// hardware) and by the magnetorquer node (its saturation); default Infante's 0.52, 0.52,
+    /// 1.0 A m² (thesis §3).
+    #[serde(default = "MagnetorquerParams::infante")]
+    pub magnetorquers: MagnetorquerParams,
 }
 
 /// One `[[timeline]]` entry.
@@ -428,6 +433,44 @@ pub struct ControlSpec {
     /// Inertially fixed target `q̄_BI` (scalar last) instead of the LVLH one; the benchmark
     /// scenario's inertial pointing. `None`: `target_euler123_deg` in LVLH.
     pub target_q_bi: Option<[f64; 4]>,
+    /// `[control.detumble]`: the magnetorquer node's detumbling law and gain.
+    pub detumble: DetumbleSpec,
+}
+
+/// Gain `k` of every scenario before `[control.detumble]` existed \[N m s\]: eq. 169's
+/// `k* = 2ω₀(1 + sin i)J_min` for 500 km, 97.4° and `J_min` = 1.9 kg m².
+pub const DEFAULT_DETUMBLE_K_NMS: f64 = 8.3765e-3;
+
+/// `[control.detumble]`: the detumbling law of the magnetorquer node (thesis §10.3, table 8).
+/// Every field has today's default, so a scenario without the section flies as before.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DetumbleSpec {
+    /// `bdot` (default), `bdot_dynamic`, `gyro`, `gyro_dynamic` or `bang_bang`.
+    pub law: adcs_fsw::mtq::DetumbleLawKind,
+    /// Gain `k` \[N m s\] (default [`DEFAULT_DETUMBLE_K_NMS`]).
+    pub k_nms: f64,
+    /// Rate factor `φ` of the dynamic laws (table 8: 12).
+    pub rate_factor: f64,
+    /// Tuning parameter `ε` of the dynamic laws (§10.3: 1).
+    pub epsilon: f64,
+    /// `|ω_max|` of eq. 171 \[deg/s\] (default 2000, the BMG250 range).
+    pub omega_max_deg_s: f64,
+    /// Rate of the gyro laws: `estimate` (default) or `coarse_gyro`.
+    pub rate_input: adcs_fsw::mtq::RateInput,
+}
+
+impl Default for DetumbleSpec {
+    fn default() -> Self {
+        Self {
+            law: Default::default(),
+            k_nms: DEFAULT_DETUMBLE_K_NMS,
+            rate_factor: adcs_control::detumble::TABLE8_RATE_FACTOR,
+            epsilon: adcs_control::detumble::TABLE8_EPSILON,
+            omega_max_deg_s: 2000.0,
+            rate_input: Default::default(),
+        }
+    }
 }
 
 impl Default for ControlSpec {
@@ -439,6 +482,7 @@ impl Default for ControlSpec {
             zeta: 1.5,
             momentum_management: false,
             target_q_bi: None,
+            detumble: DetumbleSpec::default(),
         }
     }
 }
@@ -683,6 +727,14 @@ impl Scenario {
         if let Some(p) = &self.power {
             p.validate().map_err(|e| bad(&e.field, e.message))?;
         }
+        self.devices.magnetorquers.validate().map_err(|e| {
+            bad(
+                "devices.magnetorquers.max_dipole_am2",
+                format!("{e}; expected three finite limits > 0 [A m^2]"),
+            )
+        })?;
+        adcs_fsw::MtqNode::new(&crate::roles::mtq_config(self))
+            .map_err(|e| bad("control.detumble", e.to_string()))?;
         if let Some(m) = &self.modes {
             adcs_fsw::modes::machines::Machines::new(m, &sim.start_utc)
                 .map_err(|e| bad("modes", e.to_string()))?;
@@ -824,7 +876,7 @@ impl Scenario {
                 .map(Self::wheel_hardware)
                 .collect(),
             sensors: self.devices.sensors.suite(),
-            magnetorquers: MagnetorquerParams::infante(),
+            magnetorquers: self.devices.magnetorquers.clone(),
             magnetic_model: self.environment.magnetic_model,
             space_weather: self.environment.space_weather,
             disturbances: self.environment.disturbances,

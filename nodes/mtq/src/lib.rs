@@ -58,7 +58,7 @@ pub fn apply_membership(nodes: &mut BTreeSet<u32>, changes: &[Membership]) {
 /// Bus, node or scenario failures.
 pub fn run(args: &Args) -> Result<(), NodeError> {
     let (run, scenario) = common::open(&args.node)?;
-    let mut role = MtqRole::new()?;
+    let mut role = MtqRole::new(&scenario)?;
     let node = BusNode::new(&run, MTQ)?;
     // Woken by ModeState and the wheels' status only: the membership list, the sensor frame and
     // the attitude of a step come before its ModeState (see adcs_node_common, "Wake-ups").

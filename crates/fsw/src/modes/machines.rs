@@ -19,7 +19,7 @@
 //! # The machines (state codes as the thesis labels them)
 //! | idx | machine | figure | states |
 //! |---|---|---|---|
-//! | 0 | a: main attitude modes | 69 (parent), 70 (child) | 0 stand-by, 10 detumbling, 2x regulation possible, 3x deploying, 4x ready; child x = 0 regulation off (ε), 1 regulation on, 2 no power |
+//! | 0 | a: main attitude modes | 69 (parent), 70 (child) | 0 stand-by, 10 detumbling, 12 detumbling in survival (ours), 2x regulation possible, 3x deploying, 4x ready; child x = 0 regulation off (ε), 1 regulation on, 2 no power |
 //! | 1 | b: mission handling | 73 | 0, 10 stand-by, 20 precise sensors, 30 manoeuvre, 40 SAR ready, 50 SAR scan, 60 roll back |
 //! | 2 | c: star tracker | 74 | 0, 10 off, 20 on |
 //! | 3 | d: precise gyro | 75 | 0, 10 off, 20 on |
@@ -39,6 +39,14 @@
 //! - Battery hysteresis: a device or function that goes off below a threshold comes back only at
 //!   `battery_high` (0.2): the guards of figs 74–79 use 0.1 and 0.2; "enough battery" to switch
 //!   on is read as ≥ 0.2, so nothing chatters around 0.1.
+//! - **Survival** (our extension, docs/DIFFERENCES.md and docs/power.md): below `battery_low` the
+//!   "no power" children of fig. 70 (a22, a32, a42, and a12, ours, for detumbling) are the survival
+//!   mode ([`SURVIVAL_STATES`], [`FLAG_SURVIVAL`]): the star tracker, precise gyro, sun sensor and
+//!   wheels are shed and the platform is asked to shed to its survival load; while detumbling
+//!   (a12) the magnetometer and the magnetorquers stay on at their normal duty (B-dot is what brings
+//!   the wings out), and so does the 5 mW coarse gyro everywhere. Survival ends at `battery_high`
+//!   (the thesis' 0.1 / 0.2 hysteresis). The thesis instead switches the magnetic loop off below
+//!   0.1 whatever the mode, which leaves a tumbling, stowed satellite with no way to recover.
 //! - Fig. 76's caption prints the off-guard as `eclipse_status == false OR …`; a sun sensor that
 //!   turns off in daylight contradicts the text ("used to power the sensor off during the night"),
 //!   so the off-guard here is `eclipse_status == true OR …`.
@@ -72,7 +80,7 @@ use super::*;
 pub enum Var {
     /// `adcs_start`.
     AdcsStart,
-    /// Machine a is detumbling (a10): `detumbling_flag`.
+    /// Machine a is detumbling (a10, or a12 in survival): `detumbling_flag`.
     Detumbling,
     /// `H` has stayed below `h_regulation_nms` for `dwell_s`.
     HBelowRegulation,
@@ -197,7 +205,13 @@ pub const MAIN: Machine = Machine {
     figure: "69-70",
     rows: &[
         row(0, START, 10),
+        // Survival (ours, docs/DIFFERENCES.md): detumbling on a low battery is a12, the child
+        // "no power" of fig. 70 applied to a10; it keeps detumbling and comes back at
+        // `battery_high`, or goes on to a22 once detumbled.
+        row(10, V(BatteryBelowLow), 12),
         row(10, V(HBelowRegulation), 20),
+        row(12, V(BatteryHigh), 10),
+        row(12, V(HBelowRegulation), 22),
         // Parent rows (the child digit is kept).
         row(20, V(HAboveDetumble), 10),
         row(21, V(HAboveDetumble), 10),
@@ -328,19 +342,25 @@ pub const SUN_SENSOR: Machine = Machine {
     ],
 };
 
+/// Fig. 77's "enough battery" for the magnetometers and the torquer loop: `battery_high`, or
+/// any level while detumbling (survival keeps the magnetic detumbling on, our extension).
+const MAGNETIC_POWER: Cond = Any(&[V(BatteryHigh), V(Detumbling)]);
+/// Fig. 77's low-battery shut-down, which survival suspends while detumbling.
+const MAGNETIC_SHED: Cond = All(&[V(BatteryBelowLow), Not(&V(Detumbling))]);
+
 /// Machine f, fig. 77: magnetometers, and the magnetorquer loop while detumbling or desaturating.
 pub const MAGNETIC: Machine = Machine {
     name: "f",
     figure: "77",
     rows: &[
-        row(0, All(&[START, V(BatteryHigh)]), 10),
-        row(10, V(BatteryBelowLow), 0),
+        row(0, All(&[START, MAGNETIC_POWER]), 10),
+        row(10, MAGNETIC_SHED, 0),
         row(
             10,
             All(&[
                 Any(&[V(Detumbling), V(Desaturating)]),
                 V(MagnetorquerStatus),
-                V(BatteryHigh),
+                MAGNETIC_POWER,
             ]),
             20,
         ),
@@ -349,7 +369,7 @@ pub const MAGNETIC: Machine = Machine {
             Any(&[
                 Not(&Any(&[V(Detumbling), V(Desaturating)])),
                 Not(&V(MagnetorquerStatus)),
-                V(BatteryBelowLow),
+                MAGNETIC_SHED,
             ]),
             10,
         ),
@@ -384,7 +404,7 @@ const MAG_NONE: Cond = Any(&[
     All(&[Not(&V(OuterMagStatus)), Not(&V(InnerMagStatus))]),
     Not(&V(AdcsStart)),
     Not(&V(MagnetometerFlag)),
-    V(BatteryBelowLow),
+    MAGNETIC_SHED,
 ]);
 /// Fig. 78 condition (1): the inner magnetometer.
 const MAG_INNER: Cond = All(&[
@@ -450,6 +470,7 @@ pub const OUTPUTS: &[(usize, &[u32], u32)] = &[
     (idx::MAIN, &[30, 31, 32], FLAG_SOLAR_PANELS),
     (idx::MAIN, &[30, 31, 32, 40, 41, 42], FLAG_OUTER_MAG_DEPLOY),
     (idx::MAIN, &[40, 41, 42], FLAG_READY),
+    (idx::MAIN, SURVIVAL_STATES, FLAG_SURVIVAL),
     (idx::MISSION, &[20, 30, 40, 60], FLAG_DYNAMIC_CONTROL),
     (idx::MISSION, &[20, 30, 40, 50], FLAG_MISSION_MODE),
     (idx::MISSION, &[40, 50], FLAG_SAR_READY),
@@ -460,6 +481,10 @@ pub const OUTPUTS: &[(usize, &[u32], u32)] = &[
     (idx::MAG_CHOICE, &[10], FLAG_INNER_MAG),
     (idx::MAG_CHOICE, &[20], FLAG_OUTER_MAG),
 ];
+
+/// States of machine a in survival: every "no power" child (fig. 70's x2, and a12 of ours). The
+/// wheels are unpowered and the platform is asked to shed to its survival load.
+pub const SURVIVAL_STATES: &[u32] = &[12, 22, 32, 42];
 
 /// States of machine b in which the SAR roll is commanded.
 const ROLLED: &[u32] = &[30, 40, 50];
@@ -852,7 +877,7 @@ impl Machines {
         let vars = |v: Var| -> bool {
             match v {
                 AdcsStart => true,
-                Detumbling => states[idx::MAIN] == 10,
+                Detumbling => in_states(idx::MAIN, &[10, 12]),
                 HBelowRegulation => below_reg,
                 HBelowDeploy => below_dep,
                 HAboveDetumble => h.is_some_and(|h| h > c.h_detumble_nms),
@@ -909,7 +934,8 @@ impl Machines {
                 if m == idx::MAIN && !(20..30).contains(&to) {
                     since_dep = None;
                 }
-                if m == idx::MAIN && to != 10 {
+                // a10 ⇄ a12 is a change of power only: the dwell below h_regulation goes on.
+                if m == idx::MAIN && !matches!(to, 10 | 12) {
                     since_reg = None;
                 }
             }
@@ -926,19 +952,21 @@ impl Machines {
         // Detumbling and desaturation reach the magnetorquer node only through machine f's
         // loop state, which checks battery and magnetorquer status (fig. 77).
         if next[idx::MAGNETIC] == 20 {
-            if next[idx::MAIN] == 10 {
+            if matches!(next[idx::MAIN], 10 | 12) {
                 flags |= FLAG_DETUMBLING;
             }
             if next[idx::DESATURATION] == 20 {
                 flags |= FLAG_DESATURATION;
             }
         }
-        // Coarse gyro (no machine, §11): on unless failed or the battery is critical.
-        if st(SensorFrame::STATUS_GYRO_COARSE) && level >= c.battery_low {
+        // Coarse gyro (no machine, §11): on unless failed. The thesis also switches it off when
+        // the battery is critical; survival keeps its 5 mW on, as the momentum guards of a12
+        // and a2x–a4x read it when there is no estimate (docs/DIFFERENCES.md).
+        if st(SensorFrame::STATUS_GYRO_COARSE) {
             flags |= FLAG_COARSE_GYRO;
         }
         // Actuators off in low power (§12: "actuators and attitude sensors are turned off").
-        if [22, 32, 42].contains(&next[idx::MAIN]) {
+        if SURVIVAL_STATES.contains(&next[idx::MAIN]) {
             flags &= !FLAG_WHEELS;
         }
         if sar_status {

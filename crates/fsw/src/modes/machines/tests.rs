@@ -184,9 +184,95 @@ fn magnetometer_choice_follows_the_conditions_of_fig_78() {
     let none = ALL_STOWED & !SensorFrame::STATUS_MAG_INNER;
     let m = r.run(2, false, 0.9, none, 0.3, 1.0);
     assert_eq!(chosen(&m), (false, false));
-    // Battery below 0.1: (3), none.
+    // Battery below 0.1 while detumbling: survival (a12) keeps the magnetometer of (2).
     let m = r.run(2, false, 0.05, ALL_DEPLOYED, 0.3, 1.0);
+    assert_eq!(m.sub_states[idx::MAIN], 12);
+    assert_eq!(chosen(&m), (false, true));
+    // Detumbled on the low battery (a22 after the dwell): (3), none.
+    let m = r.run(63, false, 0.05, ALL_DEPLOYED, 0.01, 1.0);
+    assert_eq!(m.sub_states[idx::MAIN], 22);
     assert_eq!(chosen(&m), (false, false));
+}
+
+/// The survival loads: what a "no power" state keeps and sheds.
+fn survival_kept(m: &ModeState) -> bool {
+    has(m, FLAG_SURVIVAL)
+        && has(m, FLAG_COARSE_GYRO)
+        && !has(m, FLAG_WHEELS)
+        && !has(m, FLAG_STAR_TRACKER)
+        && !has(m, FLAG_PRECISE_GYRO)
+        && !has(m, FLAG_SUN_SENSOR)
+        && !has(m, FLAG_REGULATION)
+}
+
+#[test]
+fn survival_keeps_detumbling_on_a_low_battery_and_ends_at_the_high_threshold() {
+    let c = MachinesConfig::default();
+    let mut r = Rig::new(&c);
+    // Tumbling stowed (H = 0.3 N m s) on a good battery: a10, wheels powered, no survival.
+    let m = r.run(5, false, 0.9, ALL_STOWED, 0.3, 1.0);
+    assert_eq!(m.sub_states[idx::MAIN], 10);
+    assert!(has(&m, FLAG_WHEELS) && !has(&m, FLAG_SURVIVAL));
+    // battery_level < battery_low: a10 → a12 at the next step; loads shed, but the
+    // magnetometer and the torquer loop stay on and the detumbling goes on.
+    let m = r.run(1, false, 0.09, ALL_STOWED, 0.3, 1.0);
+    assert_eq!(m.sub_states[idx::MAIN], 12);
+    assert!(survival_kept(&m), "{m:?}");
+    assert!(has(&m, FLAG_DETUMBLING) && has(&m, FLAG_MAGNETORQUERS));
+    assert!(has(&m, FLAG_INNER_MAG));
+    assert_eq!(m.sub_states[idx::MAGNETIC], 20);
+    // Hysteresis: 0.1 ≤ level < 0.2 stays in survival (the thesis' 0.1 / 0.2).
+    let m = r.run(10, false, 0.15, ALL_STOWED, 0.3, 1.0);
+    assert_eq!(m.sub_states[idx::MAIN], 12);
+    assert!(survival_kept(&m));
+    // An empty battery is no dead end either: still detumbling.
+    let m = r.run(10, false, 0.0, ALL_STOWED, 0.3, 1.0);
+    assert_eq!(m.sub_states[idx::MAIN], 12);
+    assert!(has(&m, FLAG_DETUMBLING) && has(&m, FLAG_MAGNETORQUERS));
+    // battery_level ≥ battery_high: back to a10, wheels powered, survival over.
+    let m = r.run(1, false, 0.2, ALL_STOWED, 0.3, 1.0);
+    assert_eq!(m.sub_states[idx::MAIN], 10);
+    assert!(!has(&m, FLAG_SURVIVAL) && has(&m, FLAG_WHEELS) && has(&m, FLAG_DETUMBLING));
+}
+
+#[test]
+fn survival_detumbles_to_a22_with_one_dwell_and_a_tumble_from_a42_returns_to_a12() {
+    let c = MachinesConfig::default();
+    let mut r = Rig::new(&c);
+    r.run(5, false, 0.9, ALL_STOWED, 0.3, 1.0);
+    // H = 0.04 < h_regulation from step 5; half the dwell in a10, then the battery drops: a12.
+    let m = r.run(30, false, 0.9, ALL_STOWED, 0.04, 1.0);
+    assert_eq!(m.sub_states[idx::MAIN], 10);
+    let m = r.run(1, false, 0.05, ALL_STOWED, 0.04, 1.0);
+    assert_eq!(m.sub_states[idx::MAIN], 12);
+    // The dwell started in a10 goes on in a12 (a change of power, not of parent state): the
+    // 60 s are up at step 65, and a12 → a22 fires there, not 60 s after entering a12.
+    let m = r.run(28, false, 0.05, ALL_STOWED, 0.04, 1.0);
+    assert_eq!(m.sub_states[idx::MAIN], 12, "step {}", r.k - 1);
+    let m = r.run(2, false, 0.05, ALL_STOWED, 0.04, 1.0);
+    assert_eq!(m.sub_states[idx::MAIN], 22, "step {}", r.k - 1);
+    // Detumbled on a low battery: the magnetic loop is shed too (fig. 77's 0.1), f20 → f10 →
+    // f0 in two steps.
+    let m = r.run(2, false, 0.05, ALL_STOWED, 0.04, 1.0);
+    assert!(survival_kept(&m) && !has(&m, FLAG_MAGNETORQUERS) && !has(&m, FLAG_DETUMBLING));
+    assert_eq!(m.sub_states[idx::MAGNETIC], 0);
+    // Deployed and ready (a42 after the dwell below h_deploy, panels out), still low.
+    let m = r.run(62, false, 0.05, ALL_STOWED, 0.01, 1.0);
+    assert_eq!(m.sub_states[idx::MAIN], 32);
+    assert!(has(&m, FLAG_SOLAR_PANELS) && has(&m, FLAG_SURVIVAL));
+    let m = r.run(1, false, 0.05, ALL_DEPLOYED, 0.01, 1.0);
+    assert_eq!(m.sub_states[idx::MAIN], 42);
+    // Unregulated, it tumbles up (H > h_detumble): a10, then a12 since the battery is low,
+    // and the magnetometer and the torquers come back on: detumbling resumes.
+    let m = r.run(1, false, 0.05, ALL_DEPLOYED, 0.3, 1.0);
+    assert_eq!(m.sub_states[idx::MAIN], 10);
+    let m = r.run(3, false, 0.05, ALL_DEPLOYED, 0.3, 1.0);
+    assert_eq!(m.sub_states[idx::MAIN], 12);
+    assert!(has(&m, FLAG_DETUMBLING) && has(&m, FLAG_MAGNETORQUERS) && has(&m, FLAG_OUTER_MAG));
+    // Recharged: a10 without survival.
+    let m = r.run(1, false, 0.25, ALL_DEPLOYED, 0.3, 1.0);
+    assert_eq!(m.sub_states[idx::MAIN], 10);
+    assert!(!has(&m, FLAG_SURVIVAL));
 }
 
 #[test]
