@@ -146,7 +146,10 @@ fn bad_parameters_are_named() {
     p.panels_stowed[0].normal_b = [1.0, 0.0, 0.0];
     assert_eq!(p.validate().unwrap_err().field, "power.loads.wheel_w");
     p.loads.wheel_w = 0.5;
-    assert_eq!(p.validate().unwrap_err().field, "power.loads.survival_base_w");
+    assert_eq!(
+        p.validate().unwrap_err().field,
+        "power.loads.survival_base_w"
+    );
     p.loads.survival_base_w = Some(0.3);
     assert!(p.validate().is_ok());
 }

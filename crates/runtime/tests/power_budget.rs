@@ -56,7 +56,14 @@ const ORBIT_S: u64 = 5677;
 
 #[test]
 fn the_mission_generates_what_the_budget_says_and_survival_charges_the_battery() {
-    let scenario = Scenario::parse("infante_mission.toml", MISSION_SCENARIO).expect("mission");
+    let mut scenario = Scenario::parse("infante_mission.toml", MISSION_SCENARIO).expect("mission");
+    // `ADCS_POWER_SEED=N` measures another seed (the figures of docs/power.md are seed 1's).
+    if let Some(seed) = std::env::var("ADCS_POWER_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+    {
+        scenario.simulation.seed = seed;
+    }
     let power = scenario.power.clone().expect("[power]");
     let mut engine = Engine::new(&scenario).expect("engine");
     let mut last = Last::default();

@@ -41,12 +41,15 @@
 //!   on is read as ≥ 0.2, so nothing chatters around 0.1.
 //! - **Survival** (our extension, docs/DIFFERENCES.md and docs/power.md): below `battery_low` the
 //!   "no power" children of fig. 70 (a22, a32, a42, and a12, ours, for detumbling) are the survival
-//!   mode ([`SURVIVAL_STATES`], [`FLAG_SURVIVAL`]): the star tracker, precise gyro, sun sensor and
-//!   wheels are shed and the platform is asked to shed to its survival load; while detumbling
-//!   (a12) the magnetometer and the magnetorquers stay on at their normal duty (B-dot is what brings
-//!   the wings out), and so does the 5 mW coarse gyro everywhere. Survival ends at `battery_high`
-//!   (the thesis' 0.1 / 0.2 hysteresis). The thesis instead switches the magnetic loop off below
-//!   0.1 whatever the mode, which leaves a tumbling, stowed satellite with no way to recover.
+//!   mode ([`SURVIVAL_STATES`], [`FLAG_SURVIVAL`]): the star tracker and the precise gyro are shed
+//!   (their `battery_high` guards), desaturation too, and the platform is asked to shed to its
+//!   survival load. Kept: the coarse gyro, the sun sensor and the magnetometers (≈ 0.1 W, the
+//!   attitude estimate); while detumbling (a12) the magnetorquers at their normal duty (B-dot is
+//!   what brings the wings out) with the wheels unpowered; once detumbled (a22–a42) the wheels
+//!   regulating, since pointing the zenith cells is what charges the battery. Survival ends at
+//!   `battery_high` (the thesis' 0.1 / 0.2 hysteresis). The thesis instead turns the actuators
+//!   and attitude sensors off below 0.1 whatever the mode, which leaves a tumbling, stowed
+//!   satellite with no way to recover.
 //! - Fig. 76's caption prints the off-guard as `eclipse_status == false OR …`; a sun sensor that
 //!   turns off in daylight contradicts the text ("used to power the sensor off during the night"),
 //!   so the off-guard here is `eclipse_status == true OR …`.
@@ -329,23 +332,16 @@ pub const SUN_SENSOR: Machine = Machine {
     figure: "76",
     rows: &[
         row(0, START, 10),
-        row(
-            10,
-            All(&[Not(&V(Eclipse)), V(SunSensorStatus), V(BatteryHigh)]),
-            20,
-        ),
-        row(
-            20,
-            Any(&[V(Eclipse), Not(&V(SunSensorStatus)), V(BatteryBelowLow)]),
-            10,
-        ),
+        row(10, All(&[Not(&V(Eclipse)), V(SunSensorStatus)]), 20),
+        row(20, Any(&[V(Eclipse), Not(&V(SunSensorStatus))]), 10),
     ],
 };
 
-/// Fig. 77's "enough battery" for the magnetometers and the torquer loop: `battery_high`, or
-/// any level while detumbling (survival keeps the magnetic detumbling on, our extension).
+/// Fig. 77's "enough battery" for the torquer loop: `battery_high`, or any level while
+/// detumbling (survival keeps the magnetic detumbling on, our extension).
 const MAGNETIC_POWER: Cond = Any(&[V(BatteryHigh), V(Detumbling)]);
-/// Fig. 77's low-battery shut-down, which survival suspends while detumbling.
+/// Fig. 77's low-battery shut-down of the loop, which survival suspends while detumbling; the
+/// 10 mW magnetometers themselves stay on (survival keeps the attitude estimate).
 const MAGNETIC_SHED: Cond = All(&[V(BatteryBelowLow), Not(&V(Detumbling))]);
 
 /// Machine f, fig. 77: magnetometers, and the magnetorquer loop while detumbling or desaturating.
@@ -353,8 +349,7 @@ pub const MAGNETIC: Machine = Machine {
     name: "f",
     figure: "77",
     rows: &[
-        row(0, All(&[START, MAGNETIC_POWER]), 10),
-        row(10, MAGNETIC_SHED, 0),
+        row(0, START, 10),
         row(
             10,
             All(&[
@@ -404,7 +399,6 @@ const MAG_NONE: Cond = Any(&[
     All(&[Not(&V(OuterMagStatus)), Not(&V(InnerMagStatus))]),
     Not(&V(AdcsStart)),
     Not(&V(MagnetometerFlag)),
-    MAGNETIC_SHED,
 ]);
 /// Fig. 78 condition (1): the inner magnetometer.
 const MAG_INNER: Cond = All(&[
@@ -466,7 +460,7 @@ pub mod idx {
 /// Table 9 outputs as flags: `(machine, states, flag)`: the flag is set while the machine is in
 /// one of the states.
 pub const OUTPUTS: &[(usize, &[u32], u32)] = &[
-    (idx::MAIN, &[21, 31, 41], FLAG_REGULATION),
+    (idx::MAIN, &[21, 31, 41, 22, 32, 42], FLAG_REGULATION),
     (idx::MAIN, &[30, 31, 32], FLAG_SOLAR_PANELS),
     (idx::MAIN, &[30, 31, 32, 40, 41, 42], FLAG_OUTER_MAG_DEPLOY),
     (idx::MAIN, &[40, 41, 42], FLAG_READY),
@@ -965,8 +959,10 @@ impl Machines {
         if st(SensorFrame::STATUS_GYRO_COARSE) {
             flags |= FLAG_COARSE_GYRO;
         }
-        // Actuators off in low power (§12: "actuators and attitude sensors are turned off").
-        if SURVIVAL_STATES.contains(&next[idx::MAIN]) {
+        // §12 turns the actuators and attitude sensors off in low power; survival keeps the
+        // wheels regulating in a22–a42 (pointing the zenith cells is what charges the
+        // battery, docs/power.md) and takes them off only while detumbling (a12).
+        if next[idx::MAIN] == 12 {
             flags &= !FLAG_WHEELS;
         }
         if sar_status {

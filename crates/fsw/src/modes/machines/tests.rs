@@ -150,13 +150,16 @@ fn epsilon_gates_regulation_with_hysteresis() {
     assert!(!has(&m, FLAG_REGULATION));
     let m = r.run(1, false, 0.9, ALL_DEPLOYED, 0.01, 4.0);
     assert!(has(&m, FLAG_REGULATION));
-    // Low battery (< 0.1) takes regulation and the wheels off; they return at 0.2.
+    // Low battery (< 0.1): survival (a42) sheds the platform but keeps the wheels pointing
+    // the cells (ours; the thesis turns them off); survival ends at 0.2.
     let m = r.run(1, false, 0.05, ALL_DEPLOYED, 0.01, 1.0);
-    assert!(!has(&m, FLAG_REGULATION) && !has(&m, FLAG_WHEELS));
+    assert_eq!(m.sub_states[idx::MAIN], 42);
+    assert!(has(&m, FLAG_SURVIVAL) && has(&m, FLAG_REGULATION) && has(&m, FLAG_WHEELS));
     let m = r.run(1, false, 0.15, ALL_DEPLOYED, 0.01, 1.0);
-    assert!(!has(&m, FLAG_WHEELS), "hysteresis: 0.15 is not enough");
+    assert!(has(&m, FLAG_SURVIVAL), "hysteresis: 0.15 is not enough");
     let m = r.run(2, false, 0.25, ALL_DEPLOYED, 0.01, 1.0);
-    assert!(has(&m, FLAG_REGULATION) && has(&m, FLAG_WHEELS));
+    assert_eq!(m.sub_states[idx::MAIN], 41);
+    assert!(!has(&m, FLAG_SURVIVAL) && has(&m, FLAG_REGULATION) && has(&m, FLAG_WHEELS));
 }
 
 #[test]
@@ -188,21 +191,21 @@ fn magnetometer_choice_follows_the_conditions_of_fig_78() {
     let m = r.run(2, false, 0.05, ALL_DEPLOYED, 0.3, 1.0);
     assert_eq!(m.sub_states[idx::MAIN], 12);
     assert_eq!(chosen(&m), (false, true));
-    // Detumbled on the low battery (a22 after the dwell): (3), none.
+    // Detumbled on the low battery (a22 after the dwell, then a32 and a42 at once since H is
+    // also below h_deploy and the panels are out): survival keeps the 10 mW magnetometer.
     let m = r.run(63, false, 0.05, ALL_DEPLOYED, 0.01, 1.0);
-    assert_eq!(m.sub_states[idx::MAIN], 22);
-    assert_eq!(chosen(&m), (false, false));
+    assert_eq!(m.sub_states[idx::MAIN], 42);
+    assert_eq!(chosen(&m), (false, true));
 }
 
-/// The survival loads: what a "no power" state keeps and sheds.
+/// The survival loads: what every survival state keeps (coarse gyro, sun sensor in daylight)
+/// and sheds (star tracker, precise gyro, the platform's load).
 fn survival_kept(m: &ModeState) -> bool {
     has(m, FLAG_SURVIVAL)
         && has(m, FLAG_COARSE_GYRO)
-        && !has(m, FLAG_WHEELS)
+        && has(m, FLAG_SUN_SENSOR)
         && !has(m, FLAG_STAR_TRACKER)
         && !has(m, FLAG_PRECISE_GYRO)
-        && !has(m, FLAG_SUN_SENSOR)
-        && !has(m, FLAG_REGULATION)
 }
 
 #[test]
@@ -218,6 +221,8 @@ fn survival_keeps_detumbling_on_a_low_battery_and_ends_at_the_high_threshold() {
     let m = r.run(1, false, 0.09, ALL_STOWED, 0.3, 1.0);
     assert_eq!(m.sub_states[idx::MAIN], 12);
     assert!(survival_kept(&m), "{m:?}");
+    // Detumbling: the wheels have nothing to do and are unpowered.
+    assert!(!has(&m, FLAG_WHEELS) && !has(&m, FLAG_REGULATION));
     assert!(has(&m, FLAG_DETUMBLING) && has(&m, FLAG_MAGNETORQUERS));
     assert!(has(&m, FLAG_INNER_MAG));
     assert_eq!(m.sub_states[idx::MAGNETIC], 20);
@@ -251,19 +256,20 @@ fn survival_detumbles_to_a22_with_one_dwell_and_a_tumble_from_a42_returns_to_a12
     assert_eq!(m.sub_states[idx::MAIN], 12, "step {}", r.k - 1);
     let m = r.run(2, false, 0.05, ALL_STOWED, 0.04, 1.0);
     assert_eq!(m.sub_states[idx::MAIN], 22, "step {}", r.k - 1);
-    // Detumbled on a low battery: the magnetic loop is shed too (fig. 77's 0.1), f20 → f10 →
-    // f0 in two steps.
+    // Detumbled on a low battery: the torquer loop is shed (fig. 77's 0.1, f20 → f10), the
+    // magnetometer stays, and the wheels regulate again to point the cells.
     let m = r.run(2, false, 0.05, ALL_STOWED, 0.04, 1.0);
     assert!(survival_kept(&m) && !has(&m, FLAG_MAGNETORQUERS) && !has(&m, FLAG_DETUMBLING));
-    assert_eq!(m.sub_states[idx::MAGNETIC], 0);
+    assert_eq!(m.sub_states[idx::MAGNETIC], 10);
+    assert!(has(&m, FLAG_INNER_MAG) && has(&m, FLAG_WHEELS) && has(&m, FLAG_REGULATION));
     // Deployed and ready (a42 after the dwell below h_deploy, panels out), still low.
     let m = r.run(62, false, 0.05, ALL_STOWED, 0.01, 1.0);
     assert_eq!(m.sub_states[idx::MAIN], 32);
     assert!(has(&m, FLAG_SOLAR_PANELS) && has(&m, FLAG_SURVIVAL));
     let m = r.run(1, false, 0.05, ALL_DEPLOYED, 0.01, 1.0);
     assert_eq!(m.sub_states[idx::MAIN], 42);
-    // Unregulated, it tumbles up (H > h_detumble): a10, then a12 since the battery is low,
-    // and the magnetometer and the torquers come back on: detumbling resumes.
+    // A tumble (H > h_detumble): a10, then a12 since the battery is low, and the torquers
+    // come back on: detumbling resumes.
     let m = r.run(1, false, 0.05, ALL_DEPLOYED, 0.3, 1.0);
     assert_eq!(m.sub_states[idx::MAIN], 10);
     let m = r.run(3, false, 0.05, ALL_DEPLOYED, 0.3, 1.0);
