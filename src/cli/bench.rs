@@ -517,7 +517,7 @@ fn bench(args: &BenchArgs, exe: &Path, work: &Path) -> Result<(), Failure> {
                 ),
             )?;
             out.flush()
-                .map_err(|e| Failure::Run(format!("writing output: {e}")))
+                .map_err(super::output_failure)
         };
         for k in 0..args.repeat {
             let dir = work.join(format!("case{ci}-round{k}"));

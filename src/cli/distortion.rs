@@ -269,7 +269,7 @@ fn sweep(args: &DistortionArgs) -> Result<(), Failure> {
         )?;
     }
     out.flush()
-        .map_err(|e| Failure::Run(format!("writing output: {e}")))?;
+        .map_err(super::output_failure)?;
     if let Some(path) = &args.plot {
         let col = |i: usize| rows.iter().map(|r| r[i]).collect::<Vec<f64>>();
         let x = col(0);

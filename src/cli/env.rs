@@ -185,5 +185,5 @@ fn eval(args: &EvalArgs) -> Result<(), Failure> {
         )?;
     }
     out.flush()
-        .map_err(|e| Failure::Run(format!("writing output: {e}")))
+        .map_err(super::output_failure)
 }

@@ -7,7 +7,7 @@
 //! shortest form that parses back to the same `f64`.
 
 use super::{Failure, write_line};
-use adcs_runtime::replay::Recording;
+use adcs_runtime::replay::{Recording, for_each_message};
 use clap::Args;
 use serde_json::Value;
 use std::io::Write;
@@ -46,6 +46,15 @@ fn flatten(prefix: &str, v: &Value, out: &mut Vec<(String, String)>) {
     }
 }
 
+fn warn_truncated(path: &std::path::Path, why: Option<&str>) {
+    if let Some(why) = why {
+        eprintln!(
+            "adcs: warning: {} ends early ({why}); exporting what is complete",
+            path.display()
+        );
+    }
+}
+
 /// Runs `adcs export`.
 pub fn run(args: &ExportArgs) -> Result<(), Failure> {
     let path = if args.recording.is_dir() {
@@ -53,18 +62,11 @@ pub fn run(args: &ExportArgs) -> Result<(), Failure> {
     } else {
         args.recording.clone()
     };
-    // Parse only the channel asked for (none for the listing).
-    let wanted = args.topic.clone();
-    let rec = Recording::read_filtered(&path, &|t| wanted.as_deref() == Some(t))
-        .map_err(Failure::Input)?;
-    if let Some(why) = &rec.truncated {
-        eprintln!(
-            "adcs: warning: {} ends early ({why}); exporting what is complete",
-            path.display()
-        );
-    }
     let stdout = std::io::stdout();
     let Some(topic) = &args.topic else {
+        // Parse no message: the listing counts them.
+        let rec = Recording::read_filtered(&path, &|_| false).map_err(Failure::Input)?;
+        warn_truncated(&path, rec.truncated.as_deref());
         let mut out = stdout.lock();
         write_line(&mut out, format_args!("topic,schema,messages"))?;
         for (t, info) in &rec.topics {
@@ -72,25 +74,45 @@ pub fn run(args: &ExportArgs) -> Result<(), Failure> {
         }
         return Ok(());
     };
-    if !rec.topics.contains_key(topic) {
-        let known: Vec<&str> = rec.topics.keys().map(String::as_str).collect();
-        return Err(Failure::Input(format!(
+    let no_such_channel = |topics: &std::collections::BTreeMap<String, _>| {
+        let known: Vec<&str> = topics.keys().map(String::as_str).collect();
+        Failure::Input(format!(
             "{}: --topic {topic}: no such channel (the recording has {})",
             path.display(),
             known.join(", ")
-        )));
-    }
-    let messages = rec.messages.iter().filter(|(t, _, _)| t == topic);
+        ))
+    };
     match &args.csv {
         None => {
+            // JSON lines stream: memory does not grow with the recording (issue 20). Values
+            // come from CRC-checked chunks; damage found later (outside the chunks) still ends
+            // the export with an error.
             let mut out = std::io::BufWriter::new(stdout.lock());
-            for (_, _, v) in messages {
-                write_line(&mut out, format_args!("{v}"))?;
+            let mut failure = None;
+            let read = for_each_message(&path, &|t| t == topic, &mut |_, _, v| {
+                write_line(&mut out, format_args!("{v}")).map_err(|f| {
+                    failure = Some(f);
+                    String::from("output failed")
+                })
+            });
+            if let Some(f) = failure {
+                return Err(f);
             }
-            out.flush()
-                .map_err(|e| Failure::Run(format!("writing output: {e}")))
+            let (_, topics, truncated) = read.map_err(Failure::Input)?;
+            out.flush().map_err(super::output_failure)?;
+            warn_truncated(&path, truncated.as_deref());
+            if !topics.contains_key(topic) {
+                return Err(no_such_channel(&topics));
+            }
+            Ok(())
         }
         Some(file) => {
+            let rec = Recording::read_filtered(&path, &|t| t == topic).map_err(Failure::Input)?;
+            warn_truncated(&path, rec.truncated.as_deref());
+            if !rec.topics.contains_key(topic) {
+                return Err(no_such_channel(&rec.topics));
+            }
+            let messages = rec.messages.iter().filter(|(t, _, _)| t == topic);
             let rows: Vec<(u64, Vec<(String, String)>)> = messages
                 .map(|(_, t, v)| {
                     let mut cells = Vec::new();

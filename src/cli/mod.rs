@@ -33,6 +33,8 @@ pub enum Failure {
     Input(String),
     /// Something went wrong while running: exit code 1.
     Run(String),
+    /// The reader of stdout went away (`adcs export … | head`): a normal end, exit 0 silently.
+    OutputClosed,
 }
 
 impl Failure {
@@ -40,6 +42,7 @@ impl Failure {
         match self {
             Failure::Input(_) => EXIT_BAD_INPUT,
             Failure::Run(_) => EXIT_RUN_FAILED,
+            Failure::OutputClosed => 0,
         }
     }
 }
@@ -48,6 +51,7 @@ impl std::fmt::Display for Failure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Failure::Input(m) | Failure::Run(m) => f.write_str(m),
+            Failure::OutputClosed => f.write_str("the reader of the output went away"),
         }
     }
 }
@@ -131,7 +135,7 @@ pub fn main() -> ExitCode {
         Command::Wheel(cmd) => run::control::wheel(&cmd),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) | Err(Failure::OutputClosed) => ExitCode::SUCCESS,
         Err(failure) => {
             eprintln!("error: {failure}");
             ExitCode::from(failure.exit_code())
@@ -139,14 +143,25 @@ pub fn main() -> ExitCode {
     }
 }
 
-/// Writes a line to stdout, turning a closed pipe or full disk into a run failure.
+/// Writes a line to stdout, turning a full disk into a run failure and a closed pipe into
+/// [`Failure::OutputClosed`].
 pub fn write_line(
     out: &mut impl std::io::Write,
     line: std::fmt::Arguments<'_>,
 ) -> Result<(), Failure> {
     out.write_fmt(line)
         .and_then(|()| out.write_all(b"\n"))
-        .map_err(|e| Failure::Run(format!("writing output: {e}")))
+        .map_err(output_failure)
+}
+
+/// A failure to write the output: a closed pipe (`| head`) is a normal end of the output, any
+/// other error a run failure.
+pub fn output_failure(e: std::io::Error) -> Failure {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        Failure::OutputClosed
+    } else {
+        Failure::Run(format!("writing output: {e}"))
+    }
 }
 
 /// Opens the CSV destination: a file, or stdout when `path` is `None`.

@@ -54,6 +54,9 @@ fn positive(name: &str, v: f64) -> Result<f64, Failure> {
     }
 }
 
+/// Most rows of one table (a 10⁷-row CSV is about 1 GB).
+const MAX_ROWS: f64 = 1e7;
+
 /// Runs the command.
 pub fn run(args: &OrbitArgs) -> Result<(), Failure> {
     let epoch = parse_utc(&args.epoch).map_err(|e| Failure::Input(format!("--epoch: {e}")))?;
@@ -69,6 +72,18 @@ pub fn run(args: &OrbitArgs) -> Result<(), Failure> {
                 args.duration_s
             ))
         })?;
+    // A step below a nanosecond rounds to zero (no progress); a tiny step makes billions of
+    // rows: bound the table.
+    let rows = duration.as_nanos() as f64 / step.as_nanos().max(0) as f64;
+    if step.as_nanos() <= 0 || rows > MAX_ROWS {
+        return Err(Failure::Input(format!(
+            "--step-s {} over --duration-s {}: {rows:.3e} rows; expected at most {MAX_ROWS:e} \
+             rows (a step of at least {:.3e} s)",
+            args.step_s,
+            args.duration_s,
+            (args.duration_s / MAX_ROWS).max(1e-9)
+        )));
+    }
     let inclination_rad = match args.i_deg {
         Some(i) => i.to_radians(),
         None => sun_synchronous_inclination_rad(a_m, args.e)
@@ -130,5 +145,5 @@ pub fn run(args: &OrbitArgs) -> Result<(), Failure> {
         k += 1;
     }
     out.flush()
-        .map_err(|e| Failure::Run(format!("writing output: {e}")))
+        .map_err(super::output_failure)
 }

@@ -7,7 +7,7 @@
 //! `adcs fixtures regen`, which refuses to overwrite a recording unless `--force` is given.
 
 use super::Failure;
-use adcs_runtime::replay::{NodeSel, Recording, replay};
+use adcs_runtime::replay::{NodeSel, replay_file};
 use adcs_runtime::{Engine, Recorder, Scenario};
 use clap::{Args, Subcommand};
 use std::path::{Path, PathBuf};
@@ -37,9 +37,6 @@ pub fn run(args: &ReplayArgs) -> Result<(), Failure> {
         args.recording.clone()
     };
     let node: NodeSel = args.node.parse().map_err(Failure::Input)?;
-    // The views are not node inputs or outputs: skip them.
-    let rec =
-        Recording::read_filtered(&path, &|t| !t.starts_with("/views/")).map_err(Failure::Input)?;
     let over = match &args.scenario {
         Some(p) => Some((
             p.display().to_string(),
@@ -48,12 +45,15 @@ pub fn run(args: &ReplayArgs) -> Result<(), Failure> {
         )),
         None => None,
     };
-    let scenario = rec
-        .scenario(over.as_ref().map(|(f, t)| (f.as_str(), t.as_str())))
-        .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
-    let report = replay(&rec, &scenario, &node, args.check)
-        .map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
-    if let Some(why) = &rec.truncated {
+    // Streams the file: memory does not grow with the recording's length (issue 20).
+    let (report, truncated) = replay_file(
+        &path,
+        over.as_ref().map(|(f, t)| (f.as_str(), t.as_str())),
+        &node,
+        args.check,
+    )
+    .map_err(Failure::Input)?;
+    if let Some(why) = &truncated {
         println!(
             "{}: the file ends early ({why}); replayed what is complete",
             path.display()
@@ -71,6 +71,12 @@ pub fn run(args: &ReplayArgs) -> Result<(), Failure> {
         println!("stopped: {why}");
     }
     match &report.first {
+        // Nothing compared is nothing proven: never "bit-identical" over 0 messages.
+        None if report.messages == 0 => Err(Failure::Input(format!(
+            "{}: replay of {node} compared no output message (no step of the recording holds \
+             all of its inputs and outputs)",
+            path.display()
+        ))),
         None => {
             println!("bit-identical");
             Ok(())

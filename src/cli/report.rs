@@ -9,6 +9,7 @@ use adcs_environment::{Epoch, frames, gmst_rad};
 use adcs_plot::{
     Axis, Figure, LegendPos, LineStyle, Marker, Panel, Rgb, Series, Shade, to_png, to_svg,
 };
+use adcs_runtime::replay::for_each_message;
 use adcs_runtime::summary::euler123_in_lvlh_rad;
 use clap::Args;
 use nalgebra::Vector3;
@@ -73,130 +74,167 @@ fn f64s<const N: usize>(v: &Value, key: &str) -> Option<[f64; N]> {
     Some(out)
 }
 
+/// What one step contributes, gathered as its messages stream by.
+#[derive(Default)]
+struct PendingStep {
+    /// `/truth`: (log time, value).
+    truth: Option<(u64, Value)>,
+    attitude: Option<Value>,
+    main_mode: u32,
+    flags: u32,
+    sensors_valid: u32,
+    /// Σ hₗ aₗ of the wheel nodes' statuses (wheel id order within a step).
+    wheel_body: Option<[f64; 3]>,
+}
+
+/// Reads the recording as a stream ([`for_each_message`]: one chunk and a few steps in memory,
+/// every CRC checked) into the per-step signals of [`Record`].
 fn read(path: &Path) -> Result<Record, Failure> {
-    let bytes =
-        std::fs::read(path).map_err(|e| Failure::Input(format!("{}: {e}", path.display())))?;
-    let stream = mcap::MessageStream::new(&bytes)
-        .map_err(|e| Failure::Input(format!("{}: not an MCAP file: {e}", path.display())))?;
     let mut rec = Record::default();
-    let mut attitude: BTreeMap<u64, Value> = BTreeMap::new();
-    let mut modes: BTreeMap<u64, u32> = BTreeMap::new();
-    let mut flags: BTreeMap<u64, u32> = BTreeMap::new();
-    // Σ hₗ aₗ per step, summed in file order (wheel id order within a step).
-    let mut body: BTreeMap<u64, [f64; 3]> = BTreeMap::new();
-    let mut sensors: BTreeMap<u64, u32> = BTreeMap::new();
-    let mut truths: Vec<(u64, u64, Value)> = Vec::new();
-    for message in stream {
-        // A recording cut short ends with an incomplete chunk: keep what was complete.
-        let Ok(message) = message else { break };
-        let Ok(Some(v)) = adcs_runtime::replay::message_value(&message.channel, &message.data)
-        else {
-            continue;
-        };
+    let mut pending: BTreeMap<u64, PendingStep> = BTreeMap::new();
+    // (step, log time) of the first two truths: the step length.
+    let mut first_truths: Vec<(u64, u64)> = Vec::new();
+    let mut body_steps: Vec<u64> = Vec::new();
+    let mut truths = 0u64;
+    let keep = |t: &str| {
+        matches!(t, "/truth" | "/attitude" | "/modes" | "/sensors" | "/views/sar_target")
+            || (t.starts_with("/wheel/") && (t.ends_with("/status") || t.ends_with("/telemetry")))
+    };
+    let (_, _, truncated) = for_each_message(path, &keep, &mut |topic, log_time, v| {
         let step = v.get("step").and_then(Value::as_u64).unwrap_or(0);
-        let topic = message.channel.topic.as_str();
         match topic {
-            "/truth" => truths.push((step, message.log_time, v)),
-            "/attitude" => {
-                attitude.insert(step, v);
-            }
-            "/modes" => {
-                modes.insert(step, v["main_mode"].as_u64().unwrap_or(0) as u32);
-                flags.insert(step, v["flags"].as_u64().unwrap_or(0) as u32);
-            }
             "/views/sar_target" => {
                 if let (Some(lon), Some(lat)) = (v["longitude"].as_f64(), v["latitude"].as_f64()) {
                     rec.sar_lon_deg.push(lon);
                     rec.sar_lat_deg.push(lat);
                 }
+                return Ok(());
             }
-            t if t.starts_with("/wheel/") && t.ends_with("/status") => {
+            t if t.starts_with("/wheel/") && t.ends_with("/telemetry") => {
+                let id = v["wheel_id"].as_u64().unwrap_or(0);
+                let entry = rec.wheel_momentum.entry(id).or_default();
+                entry.0.push(step as f64);
+                entry.1.push(v["momentum_nms"].as_f64().unwrap_or(0.0));
+                return Ok(());
+            }
+            _ => {}
+        }
+        let entry = pending.entry(step).or_default();
+        match topic {
+            "/truth" => {
+                if first_truths.len() < 2 {
+                    first_truths.push((step, log_time));
+                }
+                truths += 1;
+                entry.truth = Some((log_time, v));
+            }
+            "/attitude" => entry.attitude = Some(v),
+            "/modes" => {
+                entry.main_mode = v["main_mode"].as_u64().unwrap_or(0) as u32;
+                entry.flags = v["flags"].as_u64().unwrap_or(0) as u32;
+            }
+            "/sensors" => entry.sensors_valid = v["valid"].as_u64().unwrap_or(0) as u32,
+            _ => {
                 if let (Some(axis), Some(h)) = (f64s::<3>(&v, "axis_b"), v["momentum_nms"].as_f64())
                 {
-                    let sum = body.entry(step).or_insert([0.0; 3]);
+                    let sum = entry.wheel_body.get_or_insert([0.0; 3]);
                     for i in 0..3 {
                         sum[i] += h * axis[i];
                     }
                 }
             }
-            "/sensors" => {
-                sensors.insert(step, v["valid"].as_u64().unwrap_or(0) as u32);
-            }
-            t if t.starts_with("/wheel/") && t.ends_with("/telemetry") => {
-                let id = v["wheel_id"].as_u64().unwrap_or(0);
-                let entry = rec.wheel_momentum.entry(id).or_default();
-                entry.0.push(v["step"].as_u64().unwrap_or(0) as f64);
-                entry.1.push(v["momentum_nms"].as_f64().unwrap_or(0.0));
-            }
-            _ => {}
         }
+        // The recorder writes steps in order: a step two behind the newest is complete.
+        while let Some((&s, _)) = pending.first_key_value() {
+            if s + 2 > step {
+                break;
+            }
+            if let Some((s, p)) = pending.pop_first() {
+                finish_step(&mut rec, &mut body_steps, s, p);
+            }
+        }
+        Ok(())
+    })
+    .map_err(Failure::Input)?;
+    while let Some((s, p)) = pending.pop_first() {
+        finish_step(&mut rec, &mut body_steps, s, p);
     }
-    if truths.is_empty() {
+    if let Some(why) = truncated {
+        eprintln!(
+            "adcs: warning: {} ends early ({why}); reporting what is complete",
+            path.display()
+        );
+    }
+    if truths == 0 {
         return Err(Failure::Input(format!(
             "{}: no /truth messages: not an adcs run recording",
             path.display()
         )));
     }
-    let dt = if truths.len() > 1 {
-        (truths[1].1 - truths[0].1) as f64 * 1e-9 / (truths[1].0 - truths[0].0).max(1) as f64
-    } else {
-        1.0
+    let dt = match first_truths.as_slice() {
+        [(s0, t0), (s1, t1), ..] => {
+            t1.saturating_sub(*t0) as f64 * 1e-9 / s1.saturating_sub(*s0).max(1) as f64
+        }
+        _ => 1.0,
     };
     for (t, _) in rec.wheel_momentum.values_mut() {
         t.iter_mut().for_each(|s| *s *= dt);
     }
-    for (step, h) in &body {
-        rec.wheel_body.0.push(*step as f64 * dt);
-        for (column, hi) in rec.wheel_body.1.iter_mut().zip(h) {
-            column.push(*hi);
-        }
-    }
-    for (step, log_time, v) in &truths {
-        let (Some(q), Some(w), Some(r), Some(vel)) = (
-            f64s::<4>(v, "q_true_bi"),
-            f64s::<3>(v, "omega_true_b_rad_s"),
-            f64s::<3>(v, "r_gci_m"),
-            f64s::<3>(v, "v_gci_m_s"),
-        ) else {
-            continue;
-        };
-        let Ok(q_true) = from_thesis(q) else { continue };
-        let (r, vel) = (Vector3::from(r), Vector3::from(vel));
-        let euler = euler123_in_lvlh_rad(&q_true, &r, &vel);
-        rec.t_s.push(v["t_ns"].as_f64().unwrap_or(0.0) * 1e-9);
-        rec.unix_ns.push(*log_time);
-        for i in 0..3 {
-            rec.euler_lvlh_deg[i].push(euler[i].to_degrees());
-            rec.rate_deg_s[i].push(w[i].to_degrees());
-        }
-        let angle = |key: &str| {
-            attitude
-                .get(step)
-                .and_then(|a| f64s::<4>(a, key))
-                .and_then(|q| from_thesis(q).ok())
-                .map_or(f64::NAN, |q| {
-                    rotation_angle(&(q.inverse() * q_true)).to_degrees()
-                })
-        };
-        rec.pointing_deg.push(angle("q_desired_bi"));
-        rec.estimation_deg.push(angle("q_est_bi"));
-        rec.epsilon.push(
-            attitude
-                .get(step)
-                .and_then(|a| a["epsilon"].as_f64())
-                .unwrap_or(f64::NAN),
-        );
-        rec.eclipse.push(v["eclipse"].as_f64().unwrap_or(0.0));
-        rec.main_mode.push(modes.get(step).copied().unwrap_or(0));
-        rec.mode_flags.push(flags.get(step).copied().unwrap_or(0));
-        rec.sensors_valid
-            .push(sensors.get(step).copied().unwrap_or(0));
-        let epoch = Epoch::from_unix_seconds(*log_time as f64 * 1e-9);
-        let geo = frames::ecef_to_geodetic(&frames::gci_to_ecef_position(&r, gmst_rad(&epoch)));
-        rec.lat_deg.push(geo.lat_rad.to_degrees());
-        rec.lon_deg.push(geo.lon_rad.to_degrees());
-    }
+    rec.wheel_body.0 = body_steps.iter().map(|s| *s as f64 * dt).collect();
     Ok(rec)
+}
+
+/// Appends one complete step's signals to `rec`.
+fn finish_step(rec: &mut Record, body_steps: &mut Vec<u64>, step: u64, p: PendingStep) {
+    if let Some(h) = p.wheel_body {
+        body_steps.push(step);
+        for (column, hi) in rec.wheel_body.1.iter_mut().zip(h) {
+            column.push(hi);
+        }
+    }
+    let Some((log_time, v)) = p.truth else { return };
+    let (Some(q), Some(w), Some(r), Some(vel)) = (
+        f64s::<4>(&v, "q_true_bi"),
+        f64s::<3>(&v, "omega_true_b_rad_s"),
+        f64s::<3>(&v, "r_gci_m"),
+        f64s::<3>(&v, "v_gci_m_s"),
+    ) else {
+        return;
+    };
+    let Ok(q_true) = from_thesis(q) else { return };
+    let (r, vel) = (Vector3::from(r), Vector3::from(vel));
+    let euler = euler123_in_lvlh_rad(&q_true, &r, &vel);
+    rec.t_s.push(v["t_ns"].as_f64().unwrap_or(0.0) * 1e-9);
+    rec.unix_ns.push(log_time);
+    for i in 0..3 {
+        rec.euler_lvlh_deg[i].push(euler[i].to_degrees());
+        rec.rate_deg_s[i].push(w[i].to_degrees());
+    }
+    let angle = |key: &str| {
+        p.attitude
+            .as_ref()
+            .and_then(|a| f64s::<4>(a, key))
+            .and_then(|q| from_thesis(q).ok())
+            .map_or(f64::NAN, |q| {
+                rotation_angle(&(q.inverse() * q_true)).to_degrees()
+            })
+    };
+    rec.pointing_deg.push(angle("q_desired_bi"));
+    rec.estimation_deg.push(angle("q_est_bi"));
+    rec.epsilon.push(
+        p.attitude
+            .as_ref()
+            .and_then(|a| a["epsilon"].as_f64())
+            .unwrap_or(f64::NAN),
+    );
+    rec.eclipse.push(v["eclipse"].as_f64().unwrap_or(0.0));
+    rec.main_mode.push(p.main_mode);
+    rec.mode_flags.push(p.flags);
+    rec.sensors_valid.push(p.sensors_valid);
+    let epoch = Epoch::from_unix_seconds(log_time as f64 * 1e-9);
+    let geo = frames::ecef_to_geodetic(&frames::gci_to_ecef_position(&r, gmst_rad(&epoch)));
+    rec.lat_deg.push(geo.lat_rad.to_degrees());
+    rec.lon_deg.push(geo.lon_rad.to_degrees());
 }
 
 fn decimate(v: &[f64]) -> Vec<f64> {

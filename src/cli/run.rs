@@ -71,6 +71,9 @@ fn load(path: Option<&PathBuf>) -> Result<(String, String, Scenario), Failure> {
 pub fn scenario(cmd: &ScenarioCommand) -> Result<(), Failure> {
     let ScenarioCommand::Check { file } = cmd;
     let (name, _, s) = load(Some(file))?;
+    // The complete set-up `adcs run` makes (plant, every node's configuration): check ok ⇒
+    // the run starts.
+    adcs_runtime::Engine::new(&s).map_err(|e| Failure::Input(format!("{name}: {e}")))?;
     println!(
         "{name}: ok ({} steps of {} s, {} wheels, {} timeline events)",
         s.steps(),
@@ -325,7 +328,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     }
     let mut stdout = std::io::stdout().lock();
     let line = |s: &mut std::io::StdoutLock<'_>, text: String| {
-        writeln!(s, "{text}").map_err(|e| Failure::Run(format!("writing output: {e}")))
+        writeln!(s, "{text}").map_err(super::output_failure)
     };
     line(
         &mut stdout,

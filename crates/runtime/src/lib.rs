@@ -4,12 +4,14 @@
 pub mod engine;
 pub mod fp;
 pub mod lifecycle;
+pub mod mcap_read;
 pub mod mission;
 pub mod recorder;
 pub mod replay;
 pub mod roles;
 pub mod scenario;
 pub mod summary;
+pub mod validate;
 pub mod views;
 
 pub use engine::{Engine, Observer, RunError, StepMessages};

@@ -88,94 +88,36 @@ pub struct Recording {
 }
 
 impl Recording {
-    /// Reads an MCAP recording. A file cut short is read up to its last complete chunk and the
-    /// reason is kept in [`Recording::truncated`].
+    /// Reads an MCAP recording with [`crate::mcap_read`] (every CRC checked). A file cut short
+    /// is read up to its last complete chunk and the reason is kept in
+    /// [`Recording::truncated`].
     ///
     /// # Errors
-    /// The file cannot be read, is not MCAP, or a message is not JSON.
+    /// The file cannot be read, is not MCAP, is damaged (the error names the byte range), or a
+    /// message does not decode.
     pub fn read(path: &Path) -> Result<Self, String> {
         Self::read_filtered(path, &|_| true)
     }
 
     /// [`Recording::read`], keeping (parsing) only the messages of the topics `keep` accepts;
     /// every channel is still listed and counted. Long recordings hold millions of messages:
-    /// read only what is needed.
+    /// read only what is needed (or stream them with [`for_each_message`]).
     ///
     /// # Errors
     /// As [`Recording::read`].
     pub fn read_filtered(path: &Path, keep: &dyn Fn(&str) -> bool) -> Result<Self, String> {
-        let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        Self::from_bytes_filtered(&bytes, keep).map_err(|e| format!("{}: {e}", path.display()))
-    }
-
-    /// [`Recording::read`] from memory.
-    ///
-    /// # Errors
-    /// Not MCAP, or a message that is not JSON.
-    pub fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
-        Self::from_bytes_filtered(bytes, &|_| true)
-    }
-
-    /// [`Recording::read_filtered`] from memory.
-    ///
-    /// # Errors
-    /// Not MCAP, or a kept message that is not JSON.
-    pub fn from_bytes_filtered(bytes: &[u8], keep: &dyn Fn(&str) -> bool) -> Result<Self, String> {
-        let mut rec = Recording::default();
-        // Metadata records sit outside chunks, near the start: a linear scan finds them even in
-        // a file without a summary section.
-        let linear =
-            mcap::read::LinearReader::new(bytes).map_err(|e| format!("not an MCAP file: {e}"))?;
-        for record in linear {
-            match record {
-                Ok(mcap::records::Record::Metadata(m)) if m.name == "run" => {
-                    rec.metadata = m.metadata;
-                }
-                Ok(_) => {}
-                Err(_) => break,
-            }
-        }
-        let stream =
-            mcap::MessageStream::new(bytes).map_err(|e| format!("not an MCAP file: {e}"))?;
-        for message in stream {
-            let message = match message {
-                Ok(m) => m,
-                Err(e) => {
-                    rec.truncated = Some(e.to_string());
-                    break;
-                }
-            };
-            let topic = message.channel.topic.clone();
-            let info = rec
-                .topics
-                .entry(topic.clone())
-                .or_insert_with(|| TopicInfo {
-                    schema: message
-                        .channel
-                        .schema
-                        .as_ref()
-                        .map(|s| s.name.clone())
-                        .unwrap_or_default(),
-                    schema_encoding: message
-                        .channel
-                        .schema
-                        .as_ref()
-                        .map(|s| s.encoding.clone())
-                        .unwrap_or_default(),
-                    message_encoding: message.channel.message_encoding.clone(),
-                    count: 0,
-                });
-            info.count += 1;
-            if !keep(&topic) {
-                continue;
-            }
-            let value = message_value(&message.channel, &message.data)
-                .map_err(|e| format!("{topic}: message {}: {e}", info.count.saturating_sub(1)))?;
-            if let Some(value) = value {
-                rec.messages.push((topic, message.log_time, value));
-            }
-        }
-        Ok(rec)
+        let mut messages = Vec::new();
+        let (metadata, topics, truncated) =
+            for_each_message(path, keep, &mut |topic, log_time, value| {
+                messages.push((topic.to_string(), log_time, value));
+                Ok(())
+            })?;
+        Ok(Recording {
+            metadata,
+            topics,
+            messages,
+            truncated,
+        })
     }
 
     /// The scenario the run used: the recorded text with the recorded seed, or `over` (file name,
@@ -223,6 +165,74 @@ impl Recording {
         }
         out
     }
+}
+
+/// What [`for_each_message`] returns besides the messages: the `run` metadata, the channels
+/// (with every message counted) and why the file ended early, if it did.
+pub type RecordingHeader = (
+    BTreeMap<String, String>,
+    BTreeMap<String, TopicInfo>,
+    Option<String>,
+);
+
+/// Streams a recording ([`crate::mcap_read`]: one chunk in memory, every CRC checked), passing
+/// `on` the decoded messages of the topics `keep` accepts, in file order, as `(topic, log time
+/// in Unix ns, value)`. Memory does not grow with the recording's length.
+///
+/// # Errors
+/// As [`Recording::read`], or `on` failed (its error is returned as it is).
+pub fn for_each_message(
+    path: &Path,
+    keep: &dyn Fn(&str) -> bool,
+    on: &mut dyn FnMut(&str, u64, Value) -> Result<(), String>,
+) -> Result<RecordingHeader, String> {
+    let mut metadata = BTreeMap::new();
+    let mut topics: BTreeMap<String, TopicInfo> = BTreeMap::new();
+    let end = crate::mcap_read::read_mcap(path, &mut |event| {
+        match event {
+            crate::mcap_read::Event::Metadata(name, map) => {
+                if name == "run" {
+                    metadata = map.clone();
+                }
+            }
+            crate::mcap_read::Event::Message(channel, log_time, data) => {
+                let info = match topics.get_mut(&channel.topic) {
+                    Some(info) => info,
+                    None => topics.entry(channel.topic.clone()).or_insert_with(|| TopicInfo {
+                        schema: channel
+                            .schema
+                            .as_ref()
+                            .map(|s| s.name.clone())
+                            .unwrap_or_default(),
+                        schema_encoding: channel
+                            .schema
+                            .as_ref()
+                            .map(|s| s.encoding.clone())
+                            .unwrap_or_default(),
+                        message_encoding: channel.message_encoding.clone(),
+                        count: 0,
+                    }),
+                };
+                info.count += 1;
+                if !keep(&channel.topic) {
+                    return Ok(());
+                }
+                let value = message_value(channel, data).map_err(|e| {
+                    format!(
+                        "{}: {}: message {}: {e}",
+                        path.display(),
+                        channel.topic,
+                        info.count - 1
+                    )
+                })?;
+                if let Some(value) = value {
+                    on(&channel.topic, log_time, value)?;
+                }
+            }
+        }
+        Ok(())
+    })?;
+    Ok((metadata, topics, end.truncated))
 }
 
 /// A CDR message of type `T` as the JSON value of its fields, after checking the channel's
@@ -441,17 +451,27 @@ pub fn first_difference(recorded: &Value, replayed: &Value) -> Option<(String, S
     walk("", recorded, replayed)
 }
 
-/// The recorded messages of one step, typed.
-struct Steps<'a> {
-    by_step: BTreeMap<&'a str, BTreeMap<u64, &'a Value>>,
+/// The recorded messages of the few steps a replayed step reads (`k−1` and `k`), typed. The
+/// replay streams: steps older than `k−1` are dropped as it goes.
+#[derive(Default)]
+struct Window {
+    steps: BTreeMap<u64, BTreeMap<String, Value>>,
 }
 
-impl<'a> Steps<'a> {
+impl Window {
+    fn raw(&self, topic: &str, k: u64) -> Option<&Value> {
+        self.steps.get(&k).and_then(|m| m.get(topic))
+    }
+
+    fn has(&self, topic: &str, k: u64) -> bool {
+        self.raw(topic, k).is_some()
+    }
+
     fn get<T: DeserializeOwned>(&self, topic: &str, k: u64) -> Result<Option<T>, String> {
-        let Some(v) = self.by_step.get(topic).and_then(|m| m.get(&k)) else {
+        let Some(v) = self.raw(topic, k) else {
             return Ok(None);
         };
-        serde_json::from_value((*v).clone()).map(Some).map_err(|e| {
+        serde_json::from_value(v.clone()).map(Some).map_err(|e| {
             format!(
                 "step {k}: {topic}: {e} (a null is a NaN or infinity when recorded: such an \
                      input cannot be replayed)"
@@ -459,34 +479,17 @@ impl<'a> Steps<'a> {
         })
     }
 
-    fn raw(&self, topic: &str, k: u64) -> Option<&'a Value> {
-        self.by_step.get(topic).and_then(|m| m.get(&k)).copied()
-    }
-
-    /// Number of steps `0..n` for which `topic` is present at every step.
-    fn contiguous(&self, topic: &str) -> u64 {
-        let Some(m) = self.by_step.get(topic) else {
-            return 0;
-        };
-        let mut n = 0;
-        while m.contains_key(&n) {
-            n += 1;
-        }
-        n
-    }
-
     /// Wheel statuses of step `k`, ascending id (topic order is lexicographic, so sort by id).
     fn statuses(&self, k: u64) -> Result<Vec<WheelStatus>, String> {
         let mut out: Vec<WheelStatus> = Vec::new();
-        let topics: Vec<&str> = self
-            .by_step
-            .keys()
-            .copied()
-            .filter(|t| t.starts_with("/wheel/") && t.ends_with("/status"))
-            .collect();
-        for t in topics {
-            if let Some(s) = self.get::<WheelStatus>(t, k)? {
-                out.push(s);
+        let Some(m) = self.steps.get(&k) else {
+            return Ok(out);
+        };
+        for (t, v) in m {
+            if t.starts_with("/wheel/") && t.ends_with("/status") {
+                out.push(serde_json::from_value(v.clone()).map_err(|e| {
+                    format!("step {k}: {t}: {e} (a NaN or infinity cannot be replayed)")
+                })?);
             }
         }
         out.sort_by_key(|s| s.wheel_id);
@@ -531,32 +534,305 @@ impl Comparer {
     }
 }
 
-/// The id of wheel `name`: from the scenario (initial or added by the timeline), else from a
-/// recorded membership change (hot-plugged live).
-fn wheel_id(scenario: &Scenario, rec_steps: &Steps<'_>, name: &str) -> Option<(u32, bool)> {
-    if let Some(spec) = roles::wheel_spec(scenario, name) {
-        return Some((spec.id, true));
-    }
-    let m = rec_steps.by_step.get("/membership")?;
-    m.values().find_map(|v| {
-        let c: Membership = serde_json::from_value((*v).clone()).ok()?;
-        let joined = MembershipChange::try_from(c.change).ok()? == MembershipChange::Joined;
-        (joined && c.name_str().ok()? == name).then_some((c.wheel_id, false))
-    })
+/// A wheel node being replayed: found by name, started at the first step its node was on the
+/// bus (it never rejoins).
+struct WheelReplay {
+    name: String,
+    /// `(id, planned by the scenario)`, once known (a hot-plugged wheel's from `/membership`).
+    id: Option<(u32, bool)>,
+    role: Option<WheelRole>,
 }
 
-/// Replays `node` over the recording (see the module documentation). With `stop_at_first`, the
-/// replay ends at the first differing message.
-///
-/// # Errors
-/// The node is unknown to the recording, refuses its configuration, or an input cannot be read.
-pub fn replay(
-    rec: &Recording,
+enum NodeState {
+    Ads(Box<AdsRole>),
+    Modes(ModesRole),
+    Mtq(MtqRole),
+    Wheel(Box<WheelReplay>),
+}
+
+/// One node replayed step by step as the recording streams by.
+struct Replayer<'s> {
+    scenario: &'s Scenario,
+    node: NodeState,
+    cmp: Comparer,
+    window: Window,
+    /// The next step to replay.
+    next: u64,
+    /// Highest step seen.
+    last_seen: Option<u64>,
+    /// `/sensors` frames seen.
+    sensor_frames: u64,
+    /// The replay is over (a difference with stop-at-first, or an input missing).
+    done: bool,
+    /// The step at which an input or output was missing, if one was.
+    missing_at: Option<u64>,
+}
+
+impl<'s> Replayer<'s> {
+    fn new(scenario: &'s Scenario, node: &NodeSel, stop_at_first: bool) -> Result<Self, String> {
+        let err = |e: crate::RunError| e.to_string();
+        let node = match node {
+            NodeSel::Ads => NodeState::Ads(Box::new(AdsRole::new(scenario).map_err(err)?)),
+            NodeSel::Modes => NodeState::Modes(ModesRole::new().map_err(err)?),
+            NodeSel::Mtq => NodeState::Mtq(MtqRole::new().map_err(err)?),
+            NodeSel::Wheel(name) => NodeState::Wheel(Box::new(WheelReplay {
+                name: name.clone(),
+                id: roles::wheel_spec(scenario, name).map(|s| (s.id, true)),
+                role: None,
+            })),
+        };
+        Ok(Self {
+            scenario,
+            node,
+            cmp: Comparer {
+                report: ReplayReport::default(),
+                stop_at_first,
+            },
+            window: Window::default(),
+            next: 0,
+            last_seen: None,
+            sensor_frames: 0,
+            done: false,
+            missing_at: None,
+        })
+    }
+
+    /// Takes one recorded message; replays the steps that are complete (a step is complete when
+    /// a message two steps later has arrived: the recorder writes steps in order).
+    fn push(&mut self, topic: &str, value: Value) -> Result<(), String> {
+        if topic == "/membership" {
+            self.membership(&value);
+            return Ok(());
+        }
+        let Some(step) = value.get("step").and_then(Value::as_u64) else {
+            return Ok(());
+        };
+        if topic == "/sensors" {
+            self.sensor_frames += 1;
+        }
+        self.last_seen = Some(self.last_seen.map_or(step, |s| s.max(step)));
+        if self.done || step + 1 < self.next {
+            return Ok(());
+        }
+        // A later message of the same step replaces an earlier one.
+        self.window
+            .steps
+            .entry(step)
+            .or_default()
+            .insert(topic.to_string(), value);
+        while !self.done && step >= self.next + 2 {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// A hot-plugged wheel's id, from its `Joined` membership change.
+    fn membership(&mut self, value: &Value) {
+        let NodeState::Wheel(w) = &mut self.node else {
+            return;
+        };
+        if w.id.is_some() {
+            return;
+        }
+        let Ok(c) = serde_json::from_value::<Membership>(value.clone()) else {
+            return;
+        };
+        let joined = MembershipChange::try_from(c.change).ok() == Some(MembershipChange::Joined);
+        if joined && c.name_str().ok() == Some(w.name.as_str()) {
+            w.id = Some((c.wheel_id, false));
+        }
+    }
+
+    /// Replays the steps left at the end of the recording.
+    fn finish(mut self) -> Result<ReplayReport, String> {
+        while let Some(last) = self.last_seen
+            && !self.done
+            && self.next <= last
+        {
+            self.step()?;
+        }
+        if let NodeState::Wheel(w) = &self.node
+            && w.role.is_none()
+        {
+            return Err(match w.id {
+                None => format!(
+                    "--node wheel:{0}: no wheel named {0:?} in the scenario or the recording",
+                    w.name
+                ),
+                Some((id, _)) => format!(
+                    "wheel {} (id {id}): no /wheel/{id}/command in the recording",
+                    w.name
+                ),
+            });
+        }
+        if let Some(n) = self.missing_at
+            && !matches!(self.node, NodeState::Wheel(_))
+            && n < self.sensor_frames
+            && self.cmp.report.first.is_none()
+        {
+            self.cmp.report.stopped = Some(format!(
+                "inputs or outputs missing from step {n} on (the recording has {} sensor \
+                 frames)",
+                self.sensor_frames
+            ));
+        }
+        Ok(self.cmp.report)
+    }
+
+    /// Replays step `self.next`, then drops the steps it no longer needs.
+    fn step(&mut self) -> Result<(), String> {
+        let k = self.next;
+        let w = &self.window;
+        let err = |e: crate::RunError| e.to_string();
+        let all = |topics: &[&str]| topics.iter().all(|t| w.has(t, k));
+        let stop = match &mut self.node {
+            NodeState::Ads(ads) => {
+                if all(&["/sensors", "/truth", "/attitude", "/modes", "/dipole"]) {
+                    let sensors: SensorFrame = w.get("/sensors", k)?.unwrap_or_default();
+                    let truth: Option<Truth> = w.get("/truth", k)?;
+                    let (last_modes, last_dipole): (Option<ModeState>, Option<DipoleCommand>) =
+                        if k == 0 {
+                            (None, None)
+                        } else {
+                            (w.get("/modes", k - 1)?, w.get("/dipole", k - 1)?)
+                        };
+                    let out = ads
+                        .step(
+                            k,
+                            &sensors,
+                            truth.as_ref(),
+                            last_modes.as_ref(),
+                            last_dipole.as_ref(),
+                        )
+                        .map_err(err)?;
+                    self.cmp.report.steps += 1;
+                    Some(self.cmp.compare(k, "/attitude", w.raw("/attitude", k), &out)?)
+                } else {
+                    None
+                }
+            }
+            NodeState::Modes(modes) => {
+                if all(&["/sensors", "/attitude", "/modes"]) {
+                    let sensors: SensorFrame = w.get("/sensors", k)?.unwrap_or_default();
+                    let attitude: AttitudeBus = w.get("/attitude", k)?.unwrap_or_default();
+                    let out = modes.step(k, &sensors, &attitude);
+                    self.cmp.report.steps += 1;
+                    Some(self.cmp.compare(k, "/modes", w.raw("/modes", k), &out)?)
+                } else {
+                    None
+                }
+            }
+            NodeState::Mtq(mtq) => {
+                if all(&["/sensors", "/attitude", "/modes", "/dipole"]) {
+                    let sensors: SensorFrame = w.get("/sensors", k)?.unwrap_or_default();
+                    let attitude: AttitudeBus = w.get("/attitude", k)?.unwrap_or_default();
+                    let modes: ModeState = w.get("/modes", k)?.unwrap_or_default();
+                    let status = w.statuses(k)?;
+                    let out = mtq.step(k, &sensors, &attitude, &status, &modes);
+                    self.cmp.report.steps += 1;
+                    Some(self.cmp.compare(k, "/dipole", w.raw("/dipole", k), &out)?)
+                } else {
+                    None
+                }
+            }
+            NodeState::Wheel(wr) => {
+                let id = wr.id.map(|(id, _)| id);
+                let command_topic = id.map(|id| format!("/wheel/{id}/command"));
+                let status_topic = id.map(|id| format!("/wheel/{id}/status"));
+                let present = |t: &Option<String>| t.as_ref().is_some_and(|t| w.has(t, k));
+                match (id, wr.role.is_some()) {
+                    // Not on the bus yet: wait.
+                    (None, _) => Some(false),
+                    (Some(_), false) if !present(&command_topic) => Some(false),
+                    (Some(id), _)
+                        if present(&command_topic)
+                            && present(&status_topic)
+                            && all(&["/attitude", "/modes"]) =>
+                    {
+                        let command_topic = format!("/wheel/{id}/command");
+                        let status_topic = format!("/wheel/{id}/status");
+                        if wr.role.is_none() {
+                            let planned = wr.id.is_some_and(|(_, p)| p);
+                            let spec = if planned {
+                                roles::wheel_spec(self.scenario, &wr.name).cloned()
+                            } else {
+                                let s: Option<WheelStatus> = w.get(&status_topic, k)?;
+                                s.map(|s| roles::live_wheel_spec(&wr.name, id, s.axis_b))
+                                    .transpose()?
+                            }
+                            .ok_or_else(|| format!("wheel {}: no specification", wr.name))?;
+                            wr.role = Some(WheelRole::new(&spec, self.scenario).map_err(err)?);
+                            self.cmp.report.first_step = k;
+                        }
+                        let attitude: AttitudeBus = w.get("/attitude", k)?.unwrap_or_default();
+                        let modes: ModeState = w.get("/modes", k)?.unwrap_or_default();
+                        let telemetry: Option<WheelTelemetry> =
+                            w.get(&format!("/wheel/{id}/telemetry"), k)?;
+                        let registry: Vec<(u32, [f64; 3])> = if k == 0 {
+                            Vec::new()
+                        } else {
+                            w.statuses(k - 1)?
+                                .iter()
+                                .map(|s| (s.wheel_id, s.axis_b))
+                                .collect()
+                        };
+                        let Some(role) = wr.role.as_mut() else {
+                            return Err(format!("wheel {}: not started", wr.name));
+                        };
+                        let (command, status) = role.step_with_registry(
+                            k,
+                            &attitude,
+                            telemetry.as_ref(),
+                            &modes,
+                            Some(&registry),
+                        );
+                        self.cmp.report.steps += 1;
+                        Some(
+                            self.cmp.compare(
+                                k,
+                                &command_topic,
+                                w.raw(&command_topic, k),
+                                &command,
+                            )? || self.cmp.compare(
+                                k,
+                                &status_topic,
+                                w.raw(&status_topic, k),
+                                &status,
+                            )?,
+                        )
+                    }
+                    // Off the bus (or the file cut short between its command and status).
+                    _ => None,
+                }
+            }
+        };
+        match stop {
+            Some(true) => self.done = true,
+            Some(false) => {}
+            None => {
+                self.done = true;
+                self.missing_at = Some(k);
+            }
+        }
+        self.next += 1;
+        // Step `next − 1` is read by the next step (the registry, the last modes and dipole).
+        let keep_from = self.next.saturating_sub(1);
+        while let Some((&s, _)) = self.window.steps.first_key_value() {
+            if s >= keep_from {
+                break;
+            }
+            self.window.steps.pop_first();
+        }
+        Ok(())
+    }
+}
+
+/// Refuses a recording whose bus messages were not written at every step.
+fn check_every_step(
+    metadata: &BTreeMap<String, String>,
     scenario: &Scenario,
-    node: &NodeSel,
-    stop_at_first: bool,
-) -> Result<ReplayReport, String> {
-    if let Some(every) = rec.metadata.get(crate::recorder::META_BUS_EVERY_STEPS)
+) -> Result<(), String> {
+    if let Some(every) = metadata.get(crate::recorder::META_BUS_EVERY_STEPS)
         && every != "1"
     {
         return Err(format!(
@@ -568,154 +844,73 @@ pub fn replay(
             scenario.simulation.dt_s
         ));
     }
-    let steps = Steps {
-        by_step: rec.by_step(),
-    };
-    let mut cmp = Comparer {
-        report: ReplayReport::default(),
-        stop_at_first,
-    };
-    let err = |e: crate::RunError| e.to_string();
-    let need = |topics: &[&str]| {
-        topics
-            .iter()
-            .map(|t| steps.contiguous(t))
-            .min()
-            .unwrap_or(0)
-    };
-    let total = need(&["/sensors"]);
-    match node {
-        NodeSel::Ads => {
-            let n = need(&["/sensors", "/truth", "/attitude", "/modes", "/dipole"]);
-            let mut ads = AdsRole::new(scenario).map_err(err)?;
-            for k in 0..n {
-                let sensors: SensorFrame = steps.get("/sensors", k)?.unwrap_or_default();
-                let truth: Option<Truth> = steps.get("/truth", k)?;
-                let (last_modes, last_dipole): (Option<ModeState>, Option<DipoleCommand>) =
-                    if k == 0 {
-                        (None, None)
-                    } else {
-                        (steps.get("/modes", k - 1)?, steps.get("/dipole", k - 1)?)
-                    };
-                let out = ads
-                    .step(
-                        k,
-                        &sensors,
-                        truth.as_ref(),
-                        last_modes.as_ref(),
-                        last_dipole.as_ref(),
-                    )
-                    .map_err(err)?;
-                cmp.report.steps += 1;
-                if cmp.compare(k, "/attitude", steps.raw("/attitude", k), &out)? {
-                    break;
-                }
-            }
-            finish(&mut cmp.report, n, total);
-        }
-        NodeSel::Modes => {
-            let n = need(&["/sensors", "/attitude", "/modes"]);
-            let mut modes = ModesRole::new().map_err(err)?;
-            for k in 0..n {
-                let sensors: SensorFrame = steps.get("/sensors", k)?.unwrap_or_default();
-                let attitude: AttitudeBus = steps.get("/attitude", k)?.unwrap_or_default();
-                let out = modes.step(k, &sensors, &attitude);
-                cmp.report.steps += 1;
-                if cmp.compare(k, "/modes", steps.raw("/modes", k), &out)? {
-                    break;
-                }
-            }
-            finish(&mut cmp.report, n, total);
-        }
-        NodeSel::Mtq => {
-            let n = need(&["/sensors", "/attitude", "/modes", "/dipole"]);
-            let mut mtq = MtqRole::new().map_err(err)?;
-            for k in 0..n {
-                let sensors: SensorFrame = steps.get("/sensors", k)?.unwrap_or_default();
-                let attitude: AttitudeBus = steps.get("/attitude", k)?.unwrap_or_default();
-                let modes: ModeState = steps.get("/modes", k)?.unwrap_or_default();
-                let status = steps.statuses(k)?;
-                let out = mtq.step(k, &sensors, &attitude, &status, &modes);
-                cmp.report.steps += 1;
-                if cmp.compare(k, "/dipole", steps.raw("/dipole", k), &out)? {
-                    break;
-                }
-            }
-            finish(&mut cmp.report, n, total);
-        }
-        NodeSel::Wheel(name) => {
-            let (id, planned) = wheel_id(scenario, &steps, name).ok_or_else(|| {
-                format!(
-                    "--node wheel:{name}: no wheel named {name:?} in the scenario or the recording"
-                )
-            })?;
-            let command_topic = format!("/wheel/{id}/command");
-            let status_topic = format!("/wheel/{id}/status");
-            let telemetry_topic = format!("/wheel/{id}/telemetry");
-            let commanded = steps.by_step.get(command_topic.as_str()).ok_or_else(|| {
-                format!("wheel {name} (id {id}): no {command_topic} in the recording")
-            })?;
-            let first = commanded.keys().next().copied().unwrap_or(0);
-            // The node is on the bus for a contiguous span of steps (it never rejoins).
-            let mut last = first;
-            while commanded.contains_key(&last) {
-                last += 1;
-            }
-            // A file cut short may end between this wheel's command and its status.
-            let statuses = steps.by_step.get(status_topic.as_str());
-            let mut complete = first;
-            while complete < last && statuses.is_some_and(|m| m.contains_key(&complete)) {
-                complete += 1;
-            }
-            let last = complete.min(need(&["/attitude", "/modes"]));
-            let spec = if planned {
-                roles::wheel_spec(scenario, name).cloned()
-            } else {
-                let s: Option<WheelStatus> = steps.get(&status_topic, first)?;
-                s.map(|s| roles::live_wheel_spec(name, id, s.axis_b))
-                    .transpose()?
-            }
-            .ok_or_else(|| format!("wheel {name}: no specification"))?;
-            let mut wheel = WheelRole::new(&spec, scenario).map_err(err)?;
-            cmp.report.first_step = first;
-            for k in first..last {
-                let attitude: AttitudeBus = steps.get("/attitude", k)?.unwrap_or_default();
-                let modes: ModeState = steps.get("/modes", k)?.unwrap_or_default();
-                let telemetry: Option<WheelTelemetry> = steps.get(&telemetry_topic, k)?;
-                let registry: Vec<(u32, [f64; 3])> = if k == 0 {
-                    Vec::new()
-                } else {
-                    steps
-                        .statuses(k - 1)?
-                        .iter()
-                        .map(|s| (s.wheel_id, s.axis_b))
-                        .collect()
-                };
-                let (command, status) = wheel.step_with_registry(
-                    k,
-                    &attitude,
-                    telemetry.as_ref(),
-                    &modes,
-                    Some(&registry),
-                );
-                cmp.report.steps += 1;
-                if cmp.compare(k, &command_topic, steps.raw(&command_topic, k), &command)?
-                    || cmp.compare(k, &status_topic, steps.raw(&status_topic, k), &status)?
-                {
-                    break;
-                }
-            }
-        }
-    }
-    Ok(cmp.report)
+    Ok(())
 }
 
-fn finish(report: &mut ReplayReport, n: u64, total: u64) {
-    if n < total && report.first.is_none() {
-        report.stopped = Some(format!(
-            "inputs or outputs missing from step {n} on (the recording has {total} sensor frames)"
-        ));
+/// Replays `node` over a recording read into memory (see the module documentation). With
+/// `stop_at_first`, the replay ends at the first differing message.
+///
+/// # Errors
+/// The node is unknown to the recording, refuses its configuration, or an input cannot be read.
+pub fn replay(
+    rec: &Recording,
+    scenario: &Scenario,
+    node: &NodeSel,
+    stop_at_first: bool,
+) -> Result<ReplayReport, String> {
+    check_every_step(&rec.metadata, scenario)?;
+    let mut replayer = Replayer::new(scenario, node, stop_at_first)?;
+    for (topic, _, v) in &rec.messages {
+        replayer.push(topic, v.clone())?;
+        if replayer.done {
+            break;
+        }
     }
+    replayer.finish()
+}
+
+/// [`replay`] streaming the recording from `path` (one chunk and a few steps in memory,
+/// whatever the recording's length). `over` replaces the recorded scenario (file name, text;
+/// the recorded seed is kept). Returns the report and why the file ended early, if it did.
+///
+/// # Errors
+/// As [`replay`], and as [`Recording::read`] (a damaged file: the error names the byte range).
+pub fn replay_file(
+    path: &Path,
+    over: Option<(&str, &str)>,
+    node: &NodeSel,
+    stop_at_first: bool,
+) -> Result<(ReplayReport, Option<String>), String> {
+    let head = Recording {
+        metadata: crate::mcap_read::read_metadata(path, "run")?.unwrap_or_default(),
+        ..Recording::default()
+    };
+    let scenario = head
+        .scenario(over)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    check_every_step(&head.metadata, &scenario).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut replayer = Replayer::new(&scenario, node, stop_at_first)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    // Ends the read early once the replay is over (stop at the first difference).
+    const OVER: &str = "\u{0}replay over";
+    let read = for_each_message(path, &|t| !t.starts_with("/views/"), &mut |topic, _, v| {
+        replayer
+            .push(topic, v)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        if replayer.done {
+            return Err(OVER.to_string());
+        }
+        Ok(())
+    });
+    let truncated = match read {
+        Ok((_, _, truncated)) => truncated,
+        Err(e) if e == OVER => None,
+        Err(e) => return Err(e),
+    };
+    let report = replayer
+        .finish()
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok((report, truncated))
 }
 
 #[cfg(test)]

@@ -687,6 +687,8 @@ impl Scenario {
             adcs_fsw::modes::machines::Machines::new(m, &sim.start_utc)
                 .map_err(|e| bad("modes", e.to_string()))?;
         }
+        // Ranges, sizes and the timeline's consistency (crate::validate).
+        crate::validate::check(self, file)?;
         self.plant_setup()
             .map(|_| ())
             .map_err(|e| bad("scenario", e))
