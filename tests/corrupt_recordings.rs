@@ -143,7 +143,11 @@ fn the_commands_refuse_a_damaged_chunk_without_aborting() {
         ] {
             let out = adcs(&args);
             let code = out.status.code();
-            assert!(code.is_some(), "killed by a signal: {}", describe(&args, &out));
+            assert!(
+                code.is_some(),
+                "killed by a signal: {}",
+                describe(&args, &out)
+            );
             assert!(
                 !String::from_utf8_lossy(&out.stderr).contains("panicked"),
                 "{}",
@@ -178,7 +182,10 @@ fn a_cut_recording_reads_up_to_the_cut() {
         assert!(rec.truncated.is_some(), "cut {i} at byte {cut}");
         assert!(rec.messages.len() <= reference.messages.len());
         assert!(
-            rec.messages.iter().zip(&reference.messages).all(|(a, b)| a == b),
+            rec.messages
+                .iter()
+                .zip(&reference.messages)
+                .all(|(a, b)| a == b),
             "cut {i} at byte {cut}: not a prefix of the original"
         );
     }

@@ -125,8 +125,7 @@ fn estimation_sequence(args: &SequenceArgs) -> Result<(), Failure> {
             ),
         )?;
     }
-    out.flush()
-        .map_err(super::output_failure)?;
+    out.flush().map_err(super::output_failure)?;
     if let Some(path) = &args.plot {
         let t: Vec<f64> = samples.iter().map(|s| f64::from(s.t_s)).collect();
         let mut figure = Figure::new(
@@ -231,8 +230,7 @@ fn disturbances(args: &DisturbanceArgs) -> Result<(), Failure> {
             ),
         )?;
     }
-    out.flush()
-        .map_err(super::output_failure)?;
+    out.flush().map_err(super::output_failure)?;
     eprintln!(
         "altitude {} km, Δx {} mm, Δz {:.2} mm, density {density:.3e} kg/m³",
         args.alt_km,

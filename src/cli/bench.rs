@@ -516,8 +516,7 @@ fn bench(args: &BenchArgs, exe: &Path, work: &Path) -> Result<(), Failure> {
                     mb(rss_kb)
                 ),
             )?;
-            out.flush()
-                .map_err(super::output_failure)
+            out.flush().map_err(super::output_failure)
         };
         for k in 0..args.repeat {
             let dir = work.join(format!("case{ci}-round{k}"));

@@ -268,8 +268,7 @@ fn sweep(args: &DistortionArgs) -> Result<(), Failure> {
             ),
         )?;
     }
-    out.flush()
-        .map_err(super::output_failure)?;
+    out.flush().map_err(super::output_failure)?;
     if let Some(path) = &args.plot {
         let col = |i: usize| rows.iter().map(|r| r[i]).collect::<Vec<f64>>();
         let x = col(0);

@@ -184,6 +184,5 @@ fn eval(args: &EvalArgs) -> Result<(), Failure> {
             ),
         )?;
     }
-    out.flush()
-        .map_err(super::output_failure)
+    out.flush().map_err(super::output_failure)
 }

@@ -144,6 +144,5 @@ pub fn run(args: &OrbitArgs) -> Result<(), Failure> {
         )?;
         k += 1;
     }
-    out.flush()
-        .map_err(super::output_failure)
+    out.flush().map_err(super::output_failure)
 }

@@ -97,8 +97,10 @@ fn read(path: &Path) -> Result<Record, Failure> {
     let mut body_steps: Vec<u64> = Vec::new();
     let mut truths = 0u64;
     let keep = |t: &str| {
-        matches!(t, "/truth" | "/attitude" | "/modes" | "/sensors" | "/views/sar_target")
-            || (t.starts_with("/wheel/") && (t.ends_with("/status") || t.ends_with("/telemetry")))
+        matches!(
+            t,
+            "/truth" | "/attitude" | "/modes" | "/sensors" | "/views/sar_target"
+        ) || (t.starts_with("/wheel/") && (t.ends_with("/status") || t.ends_with("/telemetry")))
     };
     let (_, _, truncated) = for_each_message(path, &keep, &mut |topic, log_time, v| {
         let step = v.get("step").and_then(Value::as_u64).unwrap_or(0);

@@ -71,8 +71,7 @@ pub fn run(cmd: &SensorCommand) -> Result<(), Failure> {
             ),
         )?;
     }
-    out.flush()
-        .map_err(super::output_failure)?;
+    out.flush().map_err(super::output_failure)?;
     if let Some(path) = &args.plot {
         let tau: Vec<f64> = curve.iter().map(|p| p.tau_s).collect();
         let sim: Vec<f64> = curve

@@ -357,9 +357,9 @@ fn read_records(
             let calculated = src.hasher.take().map(|h| h.finalize());
             body.resize(body_len as usize, 0);
             src.read_exact_hashed(&mut body).map_err(io)?;
-            let saved = Fields::new(&body).u32("data section crc").map_err(|e| {
-                format!("{}: {e}", here(opcode))
-            })?;
+            let saved = Fields::new(&body)
+                .u32("data section crc")
+                .map_err(|e| format!("{}: {e}", here(opcode)))?;
             if saved != 0 && Some(saved) != calculated {
                 return Err(format!(
                     "{}: bytes 0..{record_at}: data section CRC mismatch (recorded {saved:08x}, \
@@ -385,9 +385,15 @@ fn read_records(
             }
             src.file.read_exact(&mut footer).map_err(io)?;
             let mut f = Fields::new(&footer);
-            let summary_start = f.u64("summary start").map_err(|e| format!("{}: {e}", here(opcode)))?;
-            let _offsets = f.u64("summary offset start").map_err(|e| format!("{}: {e}", here(opcode)))?;
-            let saved = f.u32("summary crc").map_err(|e| format!("{}: {e}", here(opcode)))?;
+            let summary_start = f
+                .u64("summary start")
+                .map_err(|e| format!("{}: {e}", here(opcode)))?;
+            let _offsets = f
+                .u64("summary offset start")
+                .map_err(|e| format!("{}: {e}", here(opcode)))?;
+            let saved = f
+                .u32("summary crc")
+                .map_err(|e| format!("{}: {e}", here(opcode)))?;
             if let Some(mut h) = src.hasher.take()
                 && saved != 0
                 && summary_start != 0
@@ -424,9 +430,7 @@ fn read_records(
                     .map_err(|e| format!("{}: {e}", here(opcode)))?;
                 on(Event::Metadata(&name, &map))?;
             }
-            mcap::records::op::SCHEMA
-            | mcap::records::op::CHANNEL
-            | mcap::records::op::MESSAGE => {
+            mcap::records::op::SCHEMA | mcap::records::op::CHANNEL | mcap::records::op::MESSAGE => {
                 // Records outside chunks: in the summary they repeat what the chunks declared.
                 if declared
                     .record(opcode, &body, on)
@@ -561,7 +565,10 @@ fn read_chunk(
         let opcode = inner.take(1, "record opcode")?[0];
         let len = inner.u64("record length")?;
         let data = inner.take(len, "record body").map_err(|e| {
-            format!("inner {} record at offset {offset}: {e}", opcode_name(opcode))
+            format!(
+                "inner {} record at offset {offset}: {e}",
+                opcode_name(opcode)
+            )
         })?;
         if declared
             .record(opcode, data, on)

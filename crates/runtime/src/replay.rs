@@ -198,20 +198,22 @@ pub fn for_each_message(
             crate::mcap_read::Event::Message(channel, log_time, data) => {
                 let info = match topics.get_mut(&channel.topic) {
                     Some(info) => info,
-                    None => topics.entry(channel.topic.clone()).or_insert_with(|| TopicInfo {
-                        schema: channel
-                            .schema
-                            .as_ref()
-                            .map(|s| s.name.clone())
-                            .unwrap_or_default(),
-                        schema_encoding: channel
-                            .schema
-                            .as_ref()
-                            .map(|s| s.encoding.clone())
-                            .unwrap_or_default(),
-                        message_encoding: channel.message_encoding.clone(),
-                        count: 0,
-                    }),
+                    None => topics
+                        .entry(channel.topic.clone())
+                        .or_insert_with(|| TopicInfo {
+                            schema: channel
+                                .schema
+                                .as_ref()
+                                .map(|s| s.name.clone())
+                                .unwrap_or_default(),
+                            schema_encoding: channel
+                                .schema
+                                .as_ref()
+                                .map(|s| s.encoding.clone())
+                                .unwrap_or_default(),
+                            message_encoding: channel.message_encoding.clone(),
+                            count: 0,
+                        }),
                 };
                 info.count += 1;
                 if !keep(&channel.topic) {
@@ -706,7 +708,10 @@ impl<'s> Replayer<'s> {
                         )
                         .map_err(err)?;
                     self.cmp.report.steps += 1;
-                    Some(self.cmp.compare(k, "/attitude", w.raw("/attitude", k), &out)?)
+                    Some(
+                        self.cmp
+                            .compare(k, "/attitude", w.raw("/attitude", k), &out)?,
+                    )
                 } else {
                     None
                 }

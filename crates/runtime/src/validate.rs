@@ -45,7 +45,14 @@ fn bad(file: &str, field: &str, message: String) -> ScenarioError {
 }
 
 /// A finite number within `[lo, hi]`.
-fn within(file: &str, field: &str, v: f64, lo: f64, hi: f64, unit: &str) -> Result<(), ScenarioError> {
+fn within(
+    file: &str,
+    field: &str,
+    v: f64,
+    lo: f64,
+    hi: f64,
+    unit: &str,
+) -> Result<(), ScenarioError> {
     if v.is_finite() && v >= lo && v <= hi {
         Ok(())
     } else {
@@ -134,8 +141,16 @@ pub fn check(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
     }
     check_orbit(s, file)?;
     let sc = &s.spacecraft;
-    check_inertia(file, "spacecraft.inertia_stowed_kg_m2", &sc.inertia_stowed_kg_m2)?;
-    check_inertia(file, "spacecraft.inertia_deployed_kg_m2", &sc.inertia_deployed_kg_m2)?;
+    check_inertia(
+        file,
+        "spacecraft.inertia_stowed_kg_m2",
+        &sc.inertia_stowed_kg_m2,
+    )?;
+    check_inertia(
+        file,
+        "spacecraft.inertia_deployed_kg_m2",
+        &sc.inertia_deployed_kg_m2,
+    )?;
     for (i, w) in sc.initial_rate_deg_s.iter().enumerate() {
         within(
             file,
@@ -206,7 +221,14 @@ fn check_orbit(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
                 ));
             }
             within(file, "orbit.ltan_h", *ltan_h, 0.0, 24.0, " h")?;
-            within(file, "orbit.start_latitude_deg", *start_latitude_deg, -90.0, 90.0, " deg")?;
+            within(
+                file,
+                "orbit.start_latitude_deg",
+                *start_latitude_deg,
+                -90.0,
+                90.0,
+                " deg",
+            )?;
         }
         OrbitSpec::Elements {
             a_km,
@@ -233,8 +255,19 @@ fn check_orbit(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
                 ));
             }
             within(file, "orbit.i_deg", *i_deg, 0.0, 180.0, " deg")?;
-            for (key, v) in [("raan_deg", raan_deg), ("argp_deg", argp_deg), ("m0_deg", m0_deg)] {
-                within(file, &format!("orbit.{key}"), *v, -MAX_ANGLE_DEG, MAX_ANGLE_DEG, " deg")?;
+            for (key, v) in [
+                ("raan_deg", raan_deg),
+                ("argp_deg", argp_deg),
+                ("m0_deg", m0_deg),
+            ] {
+                within(
+                    file,
+                    &format!("orbit.{key}"),
+                    *v,
+                    -MAX_ANGLE_DEG,
+                    MAX_ANGLE_DEG,
+                    " deg",
+                )?;
             }
         }
     }
