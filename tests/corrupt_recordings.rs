@@ -134,7 +134,8 @@ fn the_commands_refuse_a_damaged_chunk_without_aborting() {
     assert!(clean.status.success());
     for (at, bit) in flips {
         let mut bytes = original.clone();
-        bytes[at.min(bytes.len() - 1)] ^= bit;
+        let last = bytes.len() - 1;
+        bytes[at.min(last)] ^= bit;
         std::fs::write(&path, &bytes).unwrap();
         for args in [
             vec!["export", p.as_str(), "--topic", "/attitude"],

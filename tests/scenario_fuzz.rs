@@ -117,7 +117,7 @@ fn mutate(doc: &mut Value, rng: &mut Rng) -> String {
         return format!("nothing at {name}");
     };
     let x = EXTREMES[rng.below(EXTREMES.len())];
-    let what = match v {
+    match v {
         Value::Float(_) => {
             *v = Value::Float(x);
             format!("{name} = {x}")
@@ -141,8 +141,7 @@ fn mutate(doc: &mut Value, rng: &mut Rng) -> String {
             format!("{name} flipped")
         }
         _ => format!("{name} left"),
-    };
-    what
+    }
 }
 
 #[test]

@@ -119,7 +119,7 @@ pub fn check_inertia(file: &str, field: &str, rows: &[[f64; 3]; 3]) -> Result<()
 pub fn check(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
     let sim = &s.simulation;
     let steps = sim.duration_s / sim.dt_s;
-    if !(steps <= MAX_STEPS) {
+    if steps.is_nan() || steps > MAX_STEPS {
         return Err(bad(
             file,
             "simulation.duration_s",
