@@ -184,6 +184,5 @@ fn eval(args: &EvalArgs) -> Result<(), Failure> {
             ),
         )?;
     }
-    out.flush()
-        .map_err(|e| Failure::Run(format!("writing output: {e}")))
+    out.flush().map_err(super::output_failure)
 }

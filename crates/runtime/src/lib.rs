@@ -4,6 +4,7 @@
 pub mod engine;
 pub mod fp;
 pub mod lifecycle;
+pub mod mcap_read;
 pub mod mission;
 pub mod recorder;
 pub mod replay;
@@ -11,6 +12,7 @@ pub mod requirements;
 pub mod roles;
 pub mod scenario;
 pub mod summary;
+pub mod validate;
 pub mod views;
 
 pub use engine::{Engine, Observer, RunError, StepMessages};
