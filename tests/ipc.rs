@@ -293,9 +293,15 @@ fn wheel_process(pid: u32, name: &str) -> Option<u32> {
     })
 }
 
-/// The run id the launcher `pid` registered in `/tmp/adcs-runs`.
+/// The per-user run registry (`/tmp/adcs-<uid>/runs.d`).
+fn runs_dir() -> PathBuf {
+    // SAFETY: geteuid has no preconditions.
+    PathBuf::from(format!("/tmp/adcs-{}/runs.d", unsafe { libc::geteuid() }))
+}
+
+/// The run id the launcher `pid` registered in the run registry.
 fn registered_run(pid: u32) -> Option<String> {
-    std::fs::read_dir("/tmp/adcs-runs")
+    std::fs::read_dir(runs_dir())
         .ok()?
         .flatten()
         .filter_map(|e| {
@@ -623,13 +629,36 @@ fn adcs_ps_reports_and_removes_a_dead_runs_entry() {
     let pid = gone.id();
     gone.wait().unwrap();
     let run_id = format!("dead{pid:x}");
-    std::fs::create_dir_all("/tmp/adcs-runs").unwrap();
-    let entry = Path::new("/tmp/adcs-runs").join(format!("{run_id}.json"));
+    // The registry exists once any ipc run or `adcs ps` made it.
+    let _ = run(&["ps"]);
+    let entry = runs_dir().join(format!("{run_id}.json"));
     let text = format!(
         r#"{{"run_id":"{run_id}","pid":{pid},"scenario":"x.toml","out":"/tmp","start_unix_s":0.0}}"#
     );
     std::fs::write(&entry, text).unwrap();
-    let out = String::from_utf8_lossy(&run(&["ps"]).stdout).to_string();
+    // Issue 17: an entry whose run id leads out of the registry is ignored, nothing of it is
+    // removed (here a file next to the registry that `../<id>.json` would name).
+    let victim = runs_dir()
+        .parent()
+        .unwrap()
+        .join(format!("victim{pid:x}.json"));
+    std::fs::write(&victim, "{}").unwrap();
+    let evil = runs_dir().join(format!("evil{pid:x}.json"));
+    let text = format!(
+        r#"{{"run_id":"../victim{pid:x}","pid":{pid},"scenario":"x.toml","out":"/tmp","start_unix_s":0.0}}"#
+    );
+    std::fs::write(&evil, text).unwrap();
+    let o = run(&["ps"]);
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(victim.exists(), "a path outside the registry was removed");
+    assert!(err.contains("not a registry entry of a valid run id"), "{err}");
+    let _ = std::fs::remove_file(&victim);
+    let _ = std::fs::remove_file(&evil);
+    // The registry is private to the user.
+    use std::os::unix::fs::PermissionsExt;
+    let mode = std::fs::metadata(runs_dir()).unwrap().permissions().mode();
+    assert_eq!(mode & 0o077, 0, "registry mode {mode:o}");
     assert!(
         out.contains(&format!("run {run_id}  dead  launcher pid {pid}")),
         "{out}"

@@ -40,6 +40,11 @@ pub struct RunArgs {
     /// How the nodes talk: direct calls in this process, or one process per node over iceoryx2.
     #[arg(long, value_enum, default_value = "inproc")]
     transport: Transport,
+    /// ipc: how long a node that is alive but makes no progress (stopped, starved, at a
+    /// breakpoint) is waited for before the run fails naming it, in seconds. A dead node fails
+    /// the run at once.
+    #[arg(long = "watchdog-s", default_value = "30", value_parser = adcs_node_common::parse_watchdog_s)]
+    watchdog: Duration,
 }
 
 #[derive(Debug, Subcommand)]
@@ -266,6 +271,9 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         PathBuf::from("runs").join(format!("{stem}-seed{}", scenario.simulation.seed))
     });
     std::fs::create_dir_all(&out).map_err(|e| Failure::Run(format!("{}: {e}", out.display())))?;
+    // One run at a time per output directory (held by the ipc nodes too, see `out_lock`).
+    let lock = out_lock::OutLock::acquire(&out)?;
+    out_lock::remove_stale_metrics(&out);
 
     let outcome = match args.transport {
         Transport::Inproc => run_inproc(&name, &text, &scenario, &out, speed)?,
@@ -276,6 +284,8 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             seed: args.seed,
             out: &out,
             speed,
+            watchdog: args.watchdog,
+            lock_fd: lock.raw_fd(),
         })
         .map(|o| Outcome {
             metrics: o.metrics,
@@ -288,6 +298,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         wall_s,
         error,
     } = outcome;
+    let _lock = lock;
     // Whatever happened, write what we have: nothing is lost.
     let steps = metrics.samples.len() as u64;
     let summary = Summary {
@@ -408,9 +419,9 @@ mod ipc {
         timeout: Duration::from_millis(100),
         liveness_period: Duration::from_millis(50),
     };
-    /// No step for this long with every child alive: the run is stuck (every node's own
-    /// watchdog, `adcs_node_common::STEP_POLICY`, fires before this).
-    const STALL_TIMEOUT: Duration = Duration::from_secs(90);
+    /// Added to the watchdog for the launcher's own stall check: every node's watchdog fires
+    /// before this.
+    const STALL_MARGIN: Duration = Duration::from_secs(10);
     /// How long the children get to finish after the last step or after a failure, before the
     /// launcher kills them.
     const EXIT_GRACE: Duration = Duration::from_secs(30);
@@ -427,6 +438,11 @@ mod ipc {
         pub seed: Option<u64>,
         pub out: &'a Path,
         pub speed: Option<f64>,
+        /// Watchdog of every node and of the launcher (`--watchdog-s`).
+        pub watchdog: Duration,
+        /// The output directory's lock, inherited by every node so that it stays held while
+        /// any node of the run lives.
+        pub lock_fd: std::os::fd::RawFd,
     }
 
     /// The launcher's result.
@@ -462,13 +478,17 @@ mod ipc {
 
     /// Removes the resources of runs whose processes are all gone (best effort).
     fn clean_stale_runs() {
-        let Ok(entries) = std::fs::read_dir(adcs_bus::DEFAULT_ROOT_DIR) else {
+        let Ok(entries) = std::fs::read_dir(adcs_bus::default_root_dir()) else {
             return;
         };
         for entry in entries.flatten() {
             let Ok(run_id) = entry.file_name().into_string() else {
                 continue;
             };
+            // Only run roots (the registry, `runs.d`, is not a run id).
+            if !adcs_bus::is_valid_run_id(&run_id) || !entry.path().is_dir() {
+                continue;
+            }
             let old = entry
                 .metadata()
                 .and_then(|m| m.modified())
@@ -487,9 +507,37 @@ mod ipc {
         }
     }
 
+    /// Whether process `pid` is stopped (`kill -STOP`, a debugger): state `T` or `t` in
+    /// `/proc/<pid>/stat`.
+    fn is_stopped(pid: u32) -> bool {
+        std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|stat| {
+            stat.rfind(')')
+                .and_then(|i| stat[i + 1..].split_whitespace().next())
+                .is_some_and(|state| state == "T" || state == "t")
+        })
+    }
+
+    /// Whether some child of this process has ended and is not yet reaped (one system call, no
+    /// reaping: `Children::check` reaps and names it).
+    fn a_child_ended() -> bool {
+        // SAFETY: `siginfo_t` is plain data; waitid writes it and only peeks (WNOWAIT).
+        unsafe {
+            let mut info: libc::siginfo_t = std::mem::zeroed();
+            let r = libc::waitid(
+                libc::P_ALL,
+                0,
+                &mut info,
+                libc::WEXITED | libc::WNOHANG | libc::WNOWAIT,
+            );
+            r == 0 && info.si_pid() != 0
+        }
+    }
+
     struct Children {
         dir: PathBuf,
         common_args: Vec<String>,
+        /// The output directory's lock: kept open (not close-on-exec) in every child.
+        lock_fd: std::os::fd::RawFd,
         nodes: Vec<Node>,
         /// `(rank, text)` of every failed child: 0 killed by a signal, 1 error exit, 2 killed by
         /// the launcher after the grace period.
@@ -500,13 +548,37 @@ mod ipc {
 
     impl Children {
         fn spawn(&mut self, program: &str, label: &str, extra: &[String]) -> Result<(), String> {
+            use std::os::unix::process::CommandExt;
             let path = self.dir.join(program);
-            let child = Command::new(&path)
+            let launcher = std::process::id();
+            let lock_fd = self.lock_fd;
+            let mut command = Command::new(&path);
+            command
                 .args(&self.common_args)
                 .args(extra)
                 .stdin(Stdio::null())
                 .stdout(Stdio::null())
-                .stderr(Stdio::inherit())
+                .stderr(Stdio::inherit());
+            // SAFETY: only async-signal-safe calls between fork and exec (prctl, getppid,
+            // fcntl, _exit), no allocation.
+            unsafe {
+                command.pre_exec(move || {
+                    // A killed launcher takes its nodes down (SIGTERM: they stop cleanly and the
+                    // recorder finalises its file) instead of leaving orphans that go on writing.
+                    libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+                    // The launcher may have died before the prctl: then we are already orphaned.
+                    if libc::getppid() != launcher as libc::pid_t {
+                        libc::_exit(i32::from(common::EXIT_TERMINATED));
+                    }
+                    // Share the output directory's lock: it is released when the last process
+                    // of the run ends, so a new run cannot start into a directory still written.
+                    if lock_fd >= 0 {
+                        libc::fcntl(lock_fd, libc::F_SETFD, 0);
+                    }
+                    Ok(())
+                });
+            }
+            let child = command
                 .spawn()
                 .map_err(|e| format!("starting {}: {e}", path.display()))?;
             self.nodes.push(Node {
@@ -564,6 +636,45 @@ mod ipc {
                         libc::kill(pid, libc::SIGTERM);
                     }
                 }
+            }
+        }
+
+        /// Names every child that is stopped (alive but not scheduled) as the cause of a failure:
+        /// the others failed waiting for it. Ranked before everything else.
+        fn blame_stopped(&mut self, watchdog: Duration) {
+            for n in &self.nodes {
+                if n.status.is_none() && is_stopped(n.child.id()) {
+                    self.failures.push((
+                        0,
+                        format!(
+                            "node {} (pid {}) is stopped (alive, not running) and made no \
+                             progress within the {} s watchdog",
+                            n.label,
+                            n.child.id(),
+                            watchdog.as_secs_f64()
+                        ),
+                    ));
+                }
+            }
+        }
+
+        /// Waits up to `limit` for the child labelled `label` to end (a wheel leaving before a
+        /// process of the same name starts); `false` if it is still running.
+        fn wait_for_exit_of(&mut self, label: &str, limit: Duration) -> bool {
+            let start = Instant::now();
+            loop {
+                self.check(false);
+                let running = self
+                    .nodes
+                    .iter()
+                    .any(|n| n.label == label && n.status.is_none());
+                if !running {
+                    return true;
+                }
+                if start.elapsed() > limit {
+                    return false;
+                }
+                std::thread::sleep(Duration::from_millis(2));
             }
         }
 
@@ -634,22 +745,33 @@ mod ipc {
                 )));
             }
         }
+        // The same set-up checks as in process, before any process starts: the same message and
+        // exit code (bad input) for a scenario that cannot start.
+        adcs_runtime::Engine::new(l.scenario)
+            .map_err(|e| Failure::Input(format!("{}: {e}", l.name)))?;
         clean_stale_runs();
+        super::control::collect_dead_entries();
         let run_id = new_run_id();
-        let run = RunConfig::new(&run_id).map_err(|e| Failure::Run(e.to_string()))?;
-        let scenario_path = std::env::temp_dir().join(format!("adcs-{run_id}.toml"));
-        std::fs::write(&scenario_path, l.text)
+        let run = RunConfig::new(&run_id)
+            .map_err(|e| Failure::Run(e.to_string()))?
+            .with_watchdog(l.watchdog);
+        let registration = super::control::Registration::new(&run_id, l.name, l.out);
+        // The scenario copy lives in the private registry (removed with the run's entry, or by a
+        // later `adcs ps` or run when the launcher was killed).
+        let scenario_path = super::control::scenario_copy_path(&run_id)?;
+        super::control::write_private(&scenario_path, l.text)
             .map_err(|e| Failure::Run(format!("{}: {e}", scenario_path.display())))?;
         let metrics_path = l.out.join(format!(".metrics-{run_id}.txt"));
-        let registration = super::control::Registration::new(&run_id, l.name, l.out);
         let result = supervise(l, &run, &dir, &scenario_path, &metrics_path);
         drop(registration);
         // Every child is reaped by now; remove what the run left in /dev/shm and its root.
         let cleanup = adcs_bus::cleanup_stale_run(&run);
         let _ = std::fs::remove_file(&scenario_path);
-        let metrics = std::fs::File::open(&metrics_path)
-            .ok()
-            .map(|f| Metrics::read_exact(std::io::BufReader::new(f)));
+        // A recorder killed mid-line leaves a torn last line: keep the complete ones.
+        let metrics = std::fs::read_to_string(&metrics_path).ok().map(|text| {
+            let complete = text.rfind('\n').map_or("", |i| &text[..=i]);
+            Metrics::read_exact(complete.as_bytes())
+        });
         let _ = std::fs::remove_file(&metrics_path);
         let (wall_s, mut error) = result?;
         let metrics = match metrics {
@@ -694,12 +816,17 @@ mod ipc {
         if let Some(seed) = l.seed {
             common_args.extend(["--seed".to_string(), seed.to_string()]);
         }
+        common_args.extend([
+            "--watchdog-s".to_string(),
+            l.watchdog.as_secs_f64().to_string(),
+        ]);
         let announce = bus
             .publisher::<WheelAnnounce>(Service::WheelAnnounce, None)
             .map_err(|e| Failure::Run(e.to_string()))?;
         let mut children = Children {
             dir: dir.to_path_buf(),
             common_args,
+            lock_fd: l.lock_fd,
             nodes: Vec::new(),
             failures: Vec::new(),
             wheel_losses: Vec::new(),
@@ -717,6 +844,8 @@ mod ipc {
         let terminated = matches!(error.as_deref(), Some(TERMINATED));
         if terminated {
             children.terminate();
+        } else if error.is_some() {
+            children.blame_stopped(l.watchdog);
         }
         // Stopped on request: the nodes finish their step and the recorder its file. Failed:
         // the others are stuck waiting for the dead one, so do not wait long.
@@ -969,6 +1098,29 @@ mod ipc {
                                         &["--wheel".to_string(), spec.name.clone()],
                                     )?;
                                 }
+                                Some(WheelState::Off) => {
+                                    // Removed earlier and added again by the timeline: a new
+                                    // process, once the old one (same node name) has left.
+                                    let spec = adcs_runtime::roles::wheel_spec_by_id(s, m.wheel_id)
+                                        .ok_or_else(|| {
+                                            format!(
+                                                "step {k}: wheel id {} is not in the scenario",
+                                                m.wheel_id
+                                            )
+                                        })?;
+                                    let label = common::wheel_node_name(&spec.name);
+                                    if !children.wait_for_exit_of(&label, l.watchdog) {
+                                        return Err(format!(
+                                            "step {k}: node {label} did not leave within the \
+                                             watchdog, so it cannot join again"
+                                        ));
+                                    }
+                                    children.spawn(
+                                        "adcs-wheel",
+                                        &label,
+                                        &["--wheel".to_string(), spec.name.clone()],
+                                    )?;
+                                }
                                 Some(_) => {}
                                 None => {
                                     return Err(format!(
@@ -992,16 +1144,22 @@ mod ipc {
                         if children.check(false) {
                             return Err(format!("a node failed at step {k}"));
                         }
-                        if last_progress.elapsed() > STALL_TIMEOUT {
+                        let stall_limit = l.watchdog + STALL_MARGIN;
+                        if last_progress.elapsed() > stall_limit {
                             return Err(format!(
                                 "no progress past step {k} for {} s",
-                                STALL_TIMEOUT.as_secs()
+                                stall_limit.as_secs_f64()
                             ));
                         }
                     }
                     Err(BusError::Terminated) => return Err(TERMINATED.to_string()),
                     Err(e) => return Err(e.to_string()),
                 }
+            }
+            // A dead recorder (or any other node) fails the run at the step it died in, not
+            // at the end: one non-reaping system call per step.
+            if a_child_ended() && children.check(false) {
+                return Err(format!("a node failed at step {k}"));
             }
             last_progress = Instant::now();
             line.update(k);
@@ -1019,9 +1177,12 @@ mod ipc {
 /// (`adcs ps`, `adcs wheel add/remove`).
 ///
 /// # Design
-/// Every `adcs run --transport ipc` registers itself as `/tmp/adcs-runs/<run id>.json` (launcher
-/// pid, scenario, output directory, start time), removed when it exits. Control requests are
-/// files in `/tmp/adcs-runs/<run id>.ctl/`: the client writes `<request>.req` (JSON, written
+/// Every `adcs run --transport ipc` registers itself as `RUNS/<run id>.json` (launcher
+/// pid, scenario, output directory, start time), removed when it exits; `RUNS` is the per-user
+/// `/tmp/adcs-<uid>/runs.d` ([`runs_dir`](control::runs_dir), mode 0700, files 0600), so
+/// `adcs ps` lists and cleans only the caller's runs. The run's scenario copy is
+/// `RUNS/<run id>.toml`. Control requests are
+/// files in `RUNS/<run id>.ctl/`: the client writes `<request>.req` (JSON, written
 /// under a temporary name and renamed, so the launcher never reads half a request); the launcher
 /// polls the directory every [`POLL_PERIOD`](control::POLL_PERIOD) while it follows the run, answers with
 /// `<request>.reply` (same atomic rename) and removes the request. Files rather than an iceoryx2
@@ -1035,31 +1196,107 @@ mod ipc {
 /// (`adcs_runtime::roles::PlantRole::apply_live`).
 ///
 /// A registry entry whose launcher pid is gone is a dead run's: `adcs ps` reports it as dead and
-/// removes it with the run's iceoryx2 resources.
+/// removes it with the run's iceoryx2 resources (a new ipc run removes them silently). Run ids
+/// are checked (`adcs_bus::is_valid_run_id`, and equal to the entry's file name) before any
+/// path is built from them: an entry naming `../x` is reported and left alone.
 pub mod control {
     use super::Failure;
     use std::path::{Path, PathBuf};
     use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-    /// Directory of the run registry and control requests.
-    pub const RUNS_DIR: &str = "/tmp/adcs-runs";
+    /// Directory of the run registry and control requests: `runs.d` in the per-user
+    /// `adcs_bus::user_dir` (a name no run id can have, so it is never taken for a run root).
+    pub fn runs_dir() -> PathBuf {
+        adcs_bus::user_dir().join("runs.d")
+    }
+
+    /// [`runs_dir`], created private (0700) if needed.
+    fn private_runs_dir() -> Result<PathBuf, Failure> {
+        let dir = runs_dir();
+        adcs_bus::ensure_private_dir(&dir).map_err(|e| Failure::Run(e.to_string()))?;
+        Ok(dir)
+    }
+
+    /// Where the launcher of run `run_id` keeps its copy of the scenario for the nodes.
+    pub fn scenario_copy_path(run_id: &str) -> Result<PathBuf, Failure> {
+        Ok(private_runs_dir()?.join(format!("{run_id}.toml")))
+    }
+
+    /// Writes `text` to a new file readable by this user only (0600).
+    pub fn write_private(path: &Path, text: &str) -> std::io::Result<()> {
+        use std::io::Write;
+        use std::os::unix::fs::OpenOptionsExt;
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .create(true)
+            .truncate(true)
+            .mode(0o600)
+            .open(path)?;
+        f.write_all(text.as_bytes())
+    }
+
+    /// Removes the registry entry, control directory and scenario copy of run `run_id`.
+    fn remove_entry(run_id: &str) {
+        let _ = std::fs::remove_file(entry_path(run_id));
+        let _ = std::fs::remove_dir_all(control_dir(run_id));
+        let _ = std::fs::remove_file(runs_dir().join(format!("{run_id}.toml")));
+    }
+
+    /// Removes the entries (and iceoryx2 resources) of registered runs whose launcher is gone.
+    pub fn collect_dead_entries() {
+        for e in list_entries().0 {
+            if !e.alive {
+                if let Ok(r) = adcs_bus::RunConfig::new(&e.run_id) {
+                    let _ = adcs_bus::cleanup_stale_run(&r);
+                }
+                remove_entry(&e.run_id);
+            }
+        }
+    }
+
+    /// Every readable registry entry with a valid run id, sorted by id, and the files that were
+    /// skipped with the reason.
+    fn list_entries() -> (Vec<Entry>, Vec<String>) {
+        let mut entries = Vec::new();
+        let mut skipped = Vec::new();
+        let Ok(dir) = std::fs::read_dir(runs_dir()) else {
+            return (entries, skipped);
+        };
+        for path in dir.flatten().map(|e| e.path()) {
+            if path.extension().is_none_or(|x| x != "json") {
+                continue;
+            }
+            match read_entry(&path) {
+                Some(e) => entries.push(e),
+                None => skipped.push(format!(
+                    "{}: not a registry entry of a valid run id (ignored, nothing removed)",
+                    path.display()
+                )),
+            }
+        }
+        entries.sort_by(|a, b| a.run_id.cmp(&b.run_id));
+        (entries, skipped)
+    }
     /// How often the launcher looks for requests (a request is answered within about this, plus
     /// one step of a run paced slower than that).
     pub const POLL_PERIOD: Duration = Duration::from_millis(50);
     /// How long a client waits for the launcher's answer.
     pub const REPLY_TIMEOUT: Duration = Duration::from_secs(10);
 
+    /// Registry paths are only ever built from a checked run id (never `/`, never `..`).
     fn entry_path(run_id: &str) -> PathBuf {
-        Path::new(RUNS_DIR).join(format!("{run_id}.json"))
+        debug_assert!(adcs_bus::is_valid_run_id(run_id));
+        runs_dir().join(format!("{run_id}.json"))
     }
 
     fn control_dir(run_id: &str) -> PathBuf {
-        Path::new(RUNS_DIR).join(format!("{run_id}.ctl"))
+        debug_assert!(adcs_bus::is_valid_run_id(run_id));
+        runs_dir().join(format!("{run_id}.ctl"))
     }
 
     fn write_atomic(path: &Path, text: &str) -> std::io::Result<()> {
         let tmp = path.with_extension("tmp");
-        std::fs::write(&tmp, text)?;
+        write_private(&tmp, text)?;
         std::fs::rename(&tmp, path)
     }
 
@@ -1085,10 +1322,16 @@ pub mod control {
                 "out": out.display().to_string(),
                 "start_unix_s": now_unix_s(),
             });
-            let made = std::fs::create_dir_all(control_dir(run_id))
-                .and_then(|()| write_atomic(&entry_path(run_id), &entry.to_string()));
+            let made = private_runs_dir().map_err(|e| e.to_string()).and_then(|_| {
+                std::fs::create_dir_all(control_dir(run_id))
+                    .and_then(|()| write_atomic(&entry_path(run_id), &entry.to_string()))
+                    .map_err(|e| e.to_string())
+            });
             if let Err(e) = made {
-                eprintln!("adcs: warning: cannot register run {run_id} in {RUNS_DIR}: {e}");
+                eprintln!(
+                    "adcs: warning: cannot register run {run_id} in {}: {e}",
+                    runs_dir().display()
+                );
             }
             Self {
                 run_id: run_id.to_string(),
@@ -1098,8 +1341,7 @@ pub mod control {
 
     impl Drop for Registration {
         fn drop(&mut self) {
-            let _ = std::fs::remove_file(entry_path(&self.run_id));
-            let _ = std::fs::remove_dir_all(control_dir(&self.run_id));
+            remove_entry(&self.run_id);
         }
     }
 
@@ -1149,9 +1391,15 @@ pub mod control {
 
     /// Sends a request to the launcher of `run_id` and waits for its answer.
     fn request(run_id: &str, req: &serde_json::Value) -> Result<String, Failure> {
+        if !adcs_bus::is_valid_run_id(run_id) {
+            return Err(Failure::Input(format!(
+                "--run {run_id:?}: expected a run id of 1 to 20 characters [A-Za-z0-9_-] (see `adcs ps`)"
+            )));
+        }
         let entry = read_entry(&entry_path(run_id)).ok_or_else(|| {
             Failure::Input(format!(
-                "no run {run_id:?} (see `adcs ps`; runs are registered in {RUNS_DIR})"
+                "no run {run_id:?} (see `adcs ps`; runs are registered in {})",
+                runs_dir().display()
             ))
         })?;
         if !entry.alive {
@@ -1208,12 +1456,19 @@ pub mod control {
         })
     }
 
+    /// The entry at `path`, if it is one: its run id must be valid and equal to the file's name
+    /// (an id is never trusted to build a path).
     fn read_entry(path: &Path) -> Option<Entry> {
         let v: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(path).ok()?).ok()?;
         let pid = u32::try_from(v["pid"].as_u64()?).ok()?;
+        let run_id = v["run_id"].as_str()?;
+        let stem = path.file_stem()?.to_str()?;
+        if !adcs_bus::is_valid_run_id(run_id) || run_id != stem {
+            return None;
+        }
         Some(Entry {
-            run_id: v["run_id"].as_str()?.to_string(),
+            run_id: run_id.to_string(),
             pid,
             scenario: v["scenario"].as_str().unwrap_or("").to_string(),
             start_unix_s: v["start_unix_s"].as_f64().unwrap_or(0.0),
@@ -1278,16 +1533,12 @@ pub mod control {
 
     /// Runs `adcs ps`: every registered run with its nodes; dead runs are reported and removed.
     pub fn ps() -> Result<(), Failure> {
-        let mut entries: Vec<Entry> = std::fs::read_dir(RUNS_DIR)
-            .map(|d| {
-                d.flatten()
-                    .map(|e| e.path())
-                    .filter(|p| p.extension().is_some_and(|x| x == "json"))
-                    .filter_map(|p| read_entry(&p))
-                    .collect()
-            })
-            .unwrap_or_default();
-        entries.sort_by(|a, b| a.run_id.cmp(&b.run_id));
+        // The private registry exists from the first use on (the launcher also makes it).
+        let _ = private_runs_dir();
+        let (entries, skipped) = list_entries();
+        for text in &skipped {
+            eprintln!("adcs: warning: {text}");
+        }
         let mut out = std::io::stdout().lock();
         let now = now_unix_s();
         if entries.is_empty() {
@@ -1318,8 +1569,7 @@ pub mod control {
                 if let Ok(r) = adcs_bus::RunConfig::new(&e.run_id) {
                     let _ = adcs_bus::cleanup_stale_run(&r);
                 }
-                let _ = std::fs::remove_file(entry_path(&e.run_id));
-                let _ = std::fs::remove_dir_all(control_dir(&e.run_id));
+                remove_entry(&e.run_id);
                 super::super::write_line(
                     &mut out,
                     format_args!("  (launcher gone: entry and resources removed)"),
@@ -1327,6 +1577,72 @@ pub mod control {
             }
         }
         Ok(())
+    }
+}
+
+/// One run at a time per output directory: `OUT/.adcs-run.lock`, held with `flock` by the
+/// launcher and (inherited, see `ipc::Children::spawn`) by every node process of an ipc run, so
+/// it stays held while any process of the run still writes, even after the launcher was killed.
+mod out_lock {
+    use super::Failure;
+    use std::os::fd::{AsRawFd, RawFd};
+    use std::path::Path;
+
+    /// Name of the lock file in the output directory.
+    pub const LOCK_FILE: &str = ".adcs-run.lock";
+
+    /// The held lock (released on drop, or when the last process holding it ends).
+    pub struct OutLock {
+        file: std::fs::File,
+    }
+
+    impl OutLock {
+        /// Takes the lock of `out`, or refuses (bad input: the directory is in use).
+        pub fn acquire(out: &Path) -> Result<Self, Failure> {
+            let path = out.join(LOCK_FILE);
+            let file = std::fs::OpenOptions::new()
+                .create(true)
+                .truncate(false)
+                .write(true)
+                .open(&path)
+                .map_err(|e| Failure::Run(format!("{}: {e}", path.display())))?;
+            // SAFETY: flock on a file descriptor we own; no memory effects.
+            let r = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
+            if r != 0 {
+                let e = std::io::Error::last_os_error();
+                return Err(if e.kind() == std::io::ErrorKind::WouldBlock {
+                    Failure::Input(format!(
+                        "{}: another run is writing this directory (lock {} is held); wait for \
+                         it to end or choose another --out",
+                        out.display(),
+                        path.display()
+                    ))
+                } else {
+                    Failure::Run(format!("{}: locking: {e}", path.display()))
+                });
+            }
+            Ok(Self { file })
+        }
+
+        /// The descriptor the ipc nodes inherit.
+        pub fn raw_fd(&self) -> RawFd {
+            self.file.as_raw_fd()
+        }
+    }
+
+    /// Removes the `.metrics-<run id>.txt` files of earlier ipc runs into `out` that were killed
+    /// before removing them (called with the lock held: no live run writes there).
+    pub fn remove_stale_metrics(out: &Path) {
+        let Ok(entries) = std::fs::read_dir(out) else {
+            return;
+        };
+        for entry in entries.flatten() {
+            let name = entry.file_name();
+            let name = name.to_string_lossy();
+            if name.starts_with(".metrics-") && name.ends_with(".txt") {
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
     }
 }
 

@@ -21,8 +21,11 @@
 //!   `adcs_node_common`, "Wake-ups").
 //! - No sample is lost: services are created without safe overflow and with the
 //!   `RetryUntilDelivered` back-pressure strategy, so a slow consumer (the recorder) throttles its
-//!   producer instead of losing data. A back-pressure handler gives up after
-//!   [`SEND_RETRY_TIMEOUT`], so a dead consumer cannot hang a producer.
+//!   producer instead of losing data. A consumer that is alive but slow (stopped by a debugger or
+//!   `kill -STOP`, starved by a loaded machine) is waited for up to the run's watchdog
+//!   ([`RunConfig::watchdog`]); while waiting the publisher cleans up dead nodes of the run every
+//!   [`SEND_LIVENESS_PERIOD`], so a dead consumer's connection closes and delivery to it stops.
+//!   Past the watchdog the send fails with [`BusError::ConsumerStalled`] naming the consumer.
 //! - Every run has its own iceoryx2 [`Config`] ([`RunConfig`]: own prefix and root path), never
 //!   `Config::global_config()`: parallel runs and tests never collide.
 //!
@@ -93,6 +96,7 @@ use core::fmt;
 use core::marker::PhantomData;
 use std::collections::VecDeque;
 use std::path::{Path as StdPath, PathBuf};
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use adcs_messages::{BusMessage, Service, ServiceSpec, service_name, spec_of};
@@ -112,24 +116,83 @@ pub use iceoryx2::prelude::ZeroCopySend;
 /// Attribute key under which a service stores the layout hash of its payload (16 hex digits).
 pub const LAYOUT_HASH_KEY: &str = "adcs.layout_hash";
 
-/// How long a publisher keeps retrying to deliver into a full subscriber buffer before it gives
-/// up with [`BusError::Send`]. A live recorder drains 64 buffered steps in far less; a dead one is
-/// cleaned up by the liveness checks, after which delivery to it stops.
-pub const SEND_RETRY_TIMEOUT: Duration = Duration::from_secs(2);
+/// Default watchdog of a run ([`RunConfig::watchdog`]): how long a node that is alive but makes
+/// no progress is waited for before the run fails. Far above a scheduling hiccup, a suspended
+/// laptop lid or a short debugger stop (a healthy step takes tens of µs).
+pub const DEFAULT_WATCHDOG: Duration = Duration::from_secs(30);
+
+/// How often a publisher blocked on a full subscriber buffer looks for dead nodes of the run
+/// (and removes them, which closes their connections so the send goes on without them).
+pub const SEND_LIVENESS_PERIOD: Duration = Duration::from_millis(100);
 
 /// Largest event id used on the companion event services. Ids are wake-ups only; the step number
 /// modulo this bound is sent to ease debugging.
 const EVENT_ID_MAX: usize = 255;
 
-/// Default root directory of per-run iceoryx2 state (static service and node files).
-pub const DEFAULT_ROOT_DIR: &str = "/tmp/adcs-iox2";
+/// The per-user directory of adcs's run state: `/tmp/adcs-<effective uid>`, created 0700.
+///
+/// Per user so that one user's runs never collide with (or can be listed, read or cleaned by)
+/// another's. Not `$XDG_RUNTIME_DIR`: the run id appears twice in iceoryx2's event-socket paths,
+/// which must fit a Unix socket path (see [`RunConfig`]); `/tmp/adcs-<uid>` is as short as the
+/// former shared `/tmp/adcs-iox2` for uids of up to four digits.
+pub fn user_dir() -> PathBuf {
+    // SAFETY: geteuid has no preconditions and cannot fail.
+    let uid = unsafe { libc::geteuid() };
+    PathBuf::from(format!("/tmp/adcs-{uid}"))
+}
+
+/// Default root directory of per-run iceoryx2 state (static service and node files): the
+/// [`user_dir`]; each run has its own subdirectory named by its run id.
+pub fn default_root_dir() -> PathBuf {
+    user_dir()
+}
+
+/// Creates `dir` (and its parents) if needed as a directory private to this user (mode 0700) and
+/// checks it is one: a real directory (not a symbolic link), owned by the effective user, with no
+/// access for group or others. Refuses (naming the path and what was found) a directory that
+/// someone else created or opened up.
+pub fn ensure_private_dir(dir: &StdPath) -> Result<(), BusError> {
+    use std::os::unix::fs::{DirBuilderExt, MetadataExt, PermissionsExt};
+    let io_err = |source| BusError::Io {
+        path: dir.to_path_buf(),
+        source,
+    };
+    match std::fs::DirBuilder::new().recursive(true).mode(0o700).create(dir) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+        Err(e) => return Err(io_err(e)),
+    }
+    let meta = std::fs::symlink_metadata(dir).map_err(io_err)?;
+    // SAFETY: geteuid has no preconditions and cannot fail.
+    let uid = unsafe { libc::geteuid() };
+    let mode = meta.permissions().mode() & 0o7777;
+    if !meta.file_type().is_dir() || meta.uid() != uid || mode & 0o077 != 0 {
+        return Err(BusError::UnsafeDirectory {
+            path: dir.to_path_buf(),
+            detail: format!(
+                "expected a directory owned by uid {uid} with mode 0700, found {} owned by uid {} \
+                 with mode {mode:04o}",
+                if meta.file_type().is_dir() {
+                    "a directory"
+                } else if meta.file_type().is_symlink() {
+                    "a symbolic link"
+                } else {
+                    "a file"
+                },
+                meta.uid()
+            ),
+        });
+    }
+    Ok(())
+}
 
 /// Where iceoryx2 places its shared-memory files on Linux.
 const SHM_DIR: &str = "/dev/shm";
 
 /// Longest accepted run id. The run id appears twice in the path of iceoryx2's event sockets
 /// (`<root>/<run_id>/adcs_<run_id>_<u128 id>.event`), which must fit a Unix socket path
-/// (`sun_path`, 108 bytes with the terminating zero): with the default root 67 + 2·20 = 107.
+/// (`sun_path`, 108 bytes with the terminating zero): with a 14-byte root (`/tmp/adcs-1000`)
+/// 67 + 2·20 = 107.
 const MAX_RUN_ID_LEN: usize = 20;
 
 /// Longest Unix-domain socket path (Linux `sun_path` is 108 bytes including the zero).
@@ -259,6 +322,30 @@ pub enum BusError {
         /// Names of nodes of the run found dead while waiting.
         dead_nodes: Vec<String>,
     },
+    /// A consumer of the service is alive but took no sample for the whole watchdog: the send
+    /// gave up. The consumer is the node that stalls the run.
+    #[error(
+        "node {consumer} (a consumer of {service:?}) took nothing for {waited_ms} ms: it is alive \
+         but stalled past the watchdog (step {step} could not be delivered to it)"
+    )]
+    ConsumerStalled {
+        /// The stalled consumer's node name (`?` when it could not be found).
+        consumer: String,
+        /// Service name.
+        service: String,
+        /// Step of the sample.
+        step: u64,
+        /// Wall time waited \[ms\].
+        waited_ms: u128,
+    },
+    /// A directory of the run state is not private to this user.
+    #[error("{path:?} is not a private directory: {detail}")]
+    UnsafeDirectory {
+        /// The directory.
+        path: PathBuf,
+        /// What was found.
+        detail: String,
+    },
     /// The service lost its publisher(s) while waiting: the named nodes died.
     #[error(
         "service {service:?} lost its publisher while waiting for step {step}; dead nodes: {dead_nodes:?}"
@@ -309,6 +396,16 @@ fn ice_err(operation: &'static str, target: impl Into<String>, e: impl fmt::Debu
 // ---------------------------------------------------------------------------------------------
 // Run configuration.
 
+/// Whether `run_id` is a valid run id: 1 to 20 characters of `[A-Za-z0-9_-]` (so it is a plain
+/// file name: no `/`, no `..`, never a path out of the directory it names an entry of).
+pub fn is_valid_run_id(run_id: &str) -> bool {
+    !run_id.is_empty()
+        && run_id.len() <= MAX_RUN_ID_LEN
+        && run_id
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+}
+
 /// The iceoryx2 namespace of one run: every process of a run uses the same one, and no two runs
 /// (or parallel tests) share one.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -317,24 +414,28 @@ pub struct RunConfig {
     pub run_id: String,
     /// Prefix of every iceoryx2 file of the run (`adcs_<run_id>_`).
     pub prefix: String,
-    /// Directory of the run's static iceoryx2 state (`/tmp/adcs-iox2/<run_id>/`).
+    /// Directory of the run's static iceoryx2 state (`/tmp/adcs-<uid>/<run_id>/`).
     pub root_path: PathBuf,
+    /// How long a node that is alive but makes no progress is waited for (by a blocked send or a
+    /// wait of the lockstep) before the run fails; [`DEFAULT_WATCHDOG`] unless set.
+    pub watchdog: Duration,
 }
 
 impl RunConfig {
-    /// The namespace of run `run_id`, with its root under [`DEFAULT_ROOT_DIR`].
+    /// The namespace of run `run_id`, with its root under [`default_root_dir`].
     pub fn new(run_id: &str) -> Result<Self, BusError> {
-        Self::with_root_dir(run_id, StdPath::new(DEFAULT_ROOT_DIR))
+        Self::with_root_dir(run_id, &default_root_dir())
+    }
+
+    /// The same namespace with another watchdog ([`RunConfig::watchdog`]).
+    pub fn with_watchdog(mut self, watchdog: Duration) -> Self {
+        self.watchdog = watchdog;
+        self
     }
 
     /// The namespace of run `run_id`, with its root under `root_dir`.
     pub fn with_root_dir(run_id: &str, root_dir: &StdPath) -> Result<Self, BusError> {
-        let ok = !run_id.is_empty()
-            && run_id.len() <= MAX_RUN_ID_LEN
-            && run_id
-                .bytes()
-                .all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-');
-        if !ok {
+        if !is_valid_run_id(run_id) {
             return Err(BusError::InvalidRunId {
                 run_id: run_id.to_owned(),
                 max: MAX_RUN_ID_LEN,
@@ -344,6 +445,7 @@ impl RunConfig {
             run_id: run_id.to_owned(),
             prefix: format!("adcs_{run_id}_"),
             root_path: root_dir.join(run_id),
+            watchdog: DEFAULT_WATCHDOG,
         };
         // +1 for the separator between root directory and file name.
         let len = run.root_path.as_os_str().len() + 1 + run.prefix.len() + EVENT_SOCKET_NAME_LEN;
@@ -583,6 +685,12 @@ impl BusNode {
                 detail: "empty".to_owned(),
             });
         }
+        // The per-user directory is created private before iceoryx2 creates the run's root in it.
+        if let Some(parent) = run.root_path.parent()
+            && parent == default_root_dir()
+        {
+            ensure_private_dir(parent)?;
+        }
         let cfg = run.iceoryx_config()?;
         let node_name = NodeName::new(name).map_err(|e| BusError::InvalidNodeName {
             name: name.to_owned(),
@@ -802,18 +910,17 @@ impl BusNode {
         let events = self.open_event(spec, &name)?;
         let port_name =
             PortName::new(&self.name).map_err(|e| ice_err("PortName::new", &name, e))?;
-        let retry_timeout = SEND_RETRY_TIMEOUT;
+        let stall = Arc::new(Mutex::new(StallState::default()));
+        let handler = backpressure_handler(
+            self.node.config().clone(),
+            self.run.watchdog,
+            Arc::clone(&stall),
+        );
         let publisher = factory
             .publisher_builder()
             .name(&port_name)
             .backpressure_strategy(BackpressureStrategy::RetryUntilDelivered)
-            .set_backpressure_handler(move |info: &BackpressureInfo| {
-                if info.elapsed_time < retry_timeout {
-                    BackpressureAction::Retry
-                } else {
-                    BackpressureAction::DiscardDataAndFail
-                }
-            })
+            .set_backpressure_handler(handler)
             .create()
             .map_err(|e| ice_err("publisher create", &name, e))?;
         let notifier = events
@@ -827,6 +934,7 @@ impl BusNode {
             factory,
             _events: events,
             name,
+            stall,
         })
     }
 
@@ -917,6 +1025,55 @@ type PubSubFactory<T> =
     iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>;
 type EventFactory = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
 
+/// What a publisher's back-pressure handler saw of the last full subscriber buffer.
+#[derive(Debug, Default)]
+struct StallState {
+    /// Port id of the subscriber whose full buffer made the last send give up.
+    gave_up_on: Option<u128>,
+    /// Time waited when giving up.
+    waited: Duration,
+    /// Elapsed time of the current retry at the last dead-node check.
+    last_check: Duration,
+}
+
+/// The back-pressure handler of every publisher: retry while the subscriber is alive, up to
+/// `watchdog`; every [`SEND_LIVENESS_PERIOD`] of retrying, remove the run's dead nodes (a dead
+/// subscriber's connection then closes and iceoryx2 stops retrying on it).
+fn backpressure_handler(
+    cfg: Config,
+    watchdog: Duration,
+    stall: Arc<Mutex<StallState>>,
+) -> impl Fn(&BackpressureInfo) -> BackpressureAction + Send + 'static {
+    move |info: &BackpressureInfo| {
+        let Ok(mut state) = stall.lock() else {
+            return BackpressureAction::DiscardDataAndFail;
+        };
+        if info.retries == 0 {
+            state.last_check = Duration::ZERO;
+        }
+        if info.elapsed_time >= watchdog {
+            state.gave_up_on = Some(info.receiver_port_id);
+            state.waited = info.elapsed_time;
+            return BackpressureAction::DiscardDataAndFail;
+        }
+        if info.elapsed_time >= state.last_check + SEND_LIVENESS_PERIOD {
+            state.last_check = info.elapsed_time;
+            remove_dead_nodes(&cfg);
+        }
+        BackpressureAction::Retry
+    }
+}
+
+/// Removes the resources of every dead node of the run (best effort).
+fn remove_dead_nodes(cfg: &Config) {
+    let _ = Node::<ipc::Service>::list(cfg, |state| {
+        if let NodeState::Dead(view) = state {
+            let _ = view.try_remove_stale_resources();
+        }
+        CallbackProgression::Continue
+    });
+}
+
 /// Publishes `T` on one service and wakes its subscribers.
 pub struct Publisher<T: BusMessage + ZeroCopySend> {
     publisher: iceoryx2::port::publisher::Publisher<ipc::Service, T, ()>,
@@ -924,6 +1081,7 @@ pub struct Publisher<T: BusMessage + ZeroCopySend> {
     factory: PubSubFactory<T>,
     _events: EventFactory,
     name: String,
+    stall: Arc<Mutex<StallState>>,
 }
 
 impl<T: BusMessage + ZeroCopySend> fmt::Debug for Publisher<T> {
@@ -936,8 +1094,9 @@ impl<T: BusMessage + ZeroCopySend> fmt::Debug for Publisher<T> {
 }
 
 impl<T: BusMessage + ZeroCopySend> Publisher<T> {
-    /// Copies `msg` into shared memory, delivers it to every subscriber (waiting up to
-    /// [`SEND_RETRY_TIMEOUT`] for a full one) and then notifies the event service.
+    /// Copies `msg` into shared memory, delivers it to every subscriber (waiting for a full one
+    /// while it is alive, up to the run's watchdog) and then notifies the event service. Fails
+    /// with [`BusError::ConsumerStalled`] naming the subscriber that stalled past the watchdog.
     pub fn send(&self, msg: &T) -> Result<(), BusError> {
         let send_err = |detail: String| BusError::Send {
             service: self.name.clone(),
@@ -948,10 +1107,22 @@ impl<T: BusMessage + ZeroCopySend> Publisher<T> {
             .publisher
             .loan_uninit()
             .map_err(|e| send_err(format!("loan: {e:?}")))?;
-        sample
-            .write_payload(*msg)
-            .send()
-            .map_err(|e| send_err(format!("send: {e:?}")))?;
+        if let Err(e) = sample.write_payload(*msg).send() {
+            let stalled = self
+                .stall
+                .lock()
+                .ok()
+                .and_then(|mut s| s.gave_up_on.take().map(|port| (port, s.waited)));
+            return Err(match stalled {
+                Some((port, waited)) => BusError::ConsumerStalled {
+                    consumer: self.subscriber_name(port).unwrap_or_else(|| "?".to_owned()),
+                    service: self.name.clone(),
+                    step: msg.step(),
+                    waited_ms: waited.as_millis(),
+                },
+                None => send_err(format!("send: {e:?}")),
+            });
+        }
         let id = EventId::new((msg.step() % (EVENT_ID_MAX as u64 + 1)) as usize);
         self.notifier
             .notify_with_custom_event_id(id)
@@ -962,6 +1133,20 @@ impl<T: BusMessage + ZeroCopySend> Publisher<T> {
     /// The service name.
     pub fn service(&self) -> &str {
         &self.name
+    }
+
+    /// The port name (= node name) of the subscriber with unique port id `port`.
+    fn subscriber_name(&self, port: u128) -> Option<String> {
+        let mut found = None;
+        self.factory.dynamic_config().list_subscribers(|d| {
+            if d.subscriber_id.value() == port {
+                found = Some(d.subscriber_name.as_str().to_owned());
+                CallbackProgression::Stop
+            } else {
+                CallbackProgression::Continue
+            }
+        });
+        found
     }
 
     /// Subscribers currently registered on the service.

@@ -166,9 +166,16 @@ const ANNOUNCE_REL_TOL: f64 = 1e-9;
 /// # Errors
 /// A name that does not fit the bus encoding, or an axis that is not finite and non-zero.
 pub fn live_wheel_spec(name: &str, id: u32, axis: [f64; 3]) -> Result<WheelSpec, String> {
+    // It names the wheel's node process and its log lines: printable, not blank.
+    if name.trim().is_empty() || name.chars().any(char::is_control) {
+        return Err(format!(
+            "wheel name {name:?}: expected a non-blank name without control characters"
+        ));
+    }
     encode_name(name).map_err(|e| format!("wheel name {name:?}: {e}"))?;
     let v = Vector3::from(axis);
-    if !(v.iter().all(|c| c.is_finite()) && v.norm() > 0.0) {
+    // The norm must be finite too: 1e308 components overflow it and normalise to a zero axis.
+    if !(v.iter().all(|c| c.is_finite()) && v.norm().is_finite() && v.norm() > 0.0) {
         return Err(format!(
             "wheel axis {axis:?}: expected a finite, non-zero vector"
         ));
@@ -1019,6 +1026,10 @@ mod tests {
         assert!(spec_from_announce(&other, &s).is_err());
         assert!(live_wheel_spec("rw6", 6, [0.0; 3]).is_err());
         assert!(live_wheel_spec("rw6", 6, [f64::NAN, 0.0, 1.0]).is_err());
+        // Issue 17: an axis whose norm overflows, and an empty name, are refused up front.
+        assert!(live_wheel_spec("rw6", 6, [1e308, 1e308, 0.0]).is_err());
+        assert!(live_wheel_spec("", 6, [0.0, 0.0, 1.0]).is_err());
+        assert!(live_wheel_spec(" ", 6, [0.0, 0.0, 1.0]).is_err());
 
         let mut seen = Vec::new();
         while plant.step_number() < s.steps() {

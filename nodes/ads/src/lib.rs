@@ -5,7 +5,7 @@
 
 use adcs_bus::BusNode;
 use adcs_messages::{AttitudeBus, DipoleCommand, ModeState, SensorFrame, Service, Truth};
-use adcs_node_common::{self as common, ADS, NodeArgs, NodeError, STEP_POLICY, barrier};
+use adcs_node_common::{self as common, ADS, NodeArgs, NodeError, barrier};
 use adcs_runtime::roles::AdsRole;
 use clap::Parser;
 use std::process::ExitCode;
@@ -51,14 +51,14 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     barrier(&attitude, Service::Attitude, &scenario)?;
     let (mut last_modes, mut last_dipole) = (None, None);
     for k in 0..scenario.steps() {
-        let frame = sensors.wait_for_step(k, &STEP_POLICY)?;
+        let frame = sensors.wait_for_step(k, &common::step_policy())?;
         let t = match truth.as_mut() {
-            Some(sub) => Some(sub.wait_for_step(k, &STEP_POLICY)?),
+            Some(sub) => Some(sub.wait_for_step(k, &common::step_policy())?),
             None => None,
         };
         if k > 0 {
-            last_modes = Some(modes.wait_for_step(k - 1, &STEP_POLICY)?);
-            last_dipole = Some(dipole.wait_for_step(k - 1, &STEP_POLICY)?);
+            last_modes = Some(modes.wait_for_step(k - 1, &common::step_policy())?);
+            last_dipole = Some(dipole.wait_for_step(k - 1, &common::step_policy())?);
         }
         let bus = role.step(
             k,

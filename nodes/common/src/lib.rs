@@ -86,12 +86,47 @@ pub const EXIT_TERMINATED: u8 = 130;
 /// Exit code of a node that failed.
 pub const EXIT_FAILED: u8 = 1;
 
-/// Waits of the lockstep: a healthy step takes well under a millisecond, the watchdog only fires
-/// when a peer hangs (a dead peer is reported within about one liveness period).
+/// Waits of the lockstep with the default watchdog ([`adcs_bus::DEFAULT_WATCHDOG`]): a healthy
+/// step takes well under a millisecond, the watchdog only fires when a peer hangs (a dead peer is
+/// reported within about one liveness period). The nodes use [`step_policy`], which follows
+/// `--watchdog-s`.
 pub const STEP_POLICY: WaitPolicy = WaitPolicy {
-    timeout: Duration::from_secs(30),
+    timeout: adcs_bus::DEFAULT_WATCHDOG,
     liveness_period: Duration::from_millis(100),
 };
+
+/// The watchdog of this process, set once by [`open`] from `--watchdog-s`.
+static WATCHDOG: std::sync::OnceLock<Duration> = std::sync::OnceLock::new();
+
+/// Waits of the lockstep: [`STEP_POLICY`] with this run's watchdog (`--watchdog-s`).
+pub fn step_policy() -> WaitPolicy {
+    WaitPolicy {
+        timeout: WATCHDOG.get().copied().unwrap_or(STEP_POLICY.timeout),
+        ..STEP_POLICY
+    }
+}
+
+/// Parses a watchdog in seconds: finite, at least [`MIN_WATCHDOG_S`] and at most
+/// [`MAX_WATCHDOG_S`].
+///
+/// # Errors
+/// A text naming the flag and the accepted range.
+pub fn parse_watchdog_s(text: &str) -> Result<Duration, String> {
+    text.parse::<f64>()
+        .ok()
+        .filter(|s| s.is_finite() && (MIN_WATCHDOG_S..=MAX_WATCHDOG_S).contains(s))
+        .map(Duration::from_secs_f64)
+        .ok_or_else(|| {
+            format!(
+                "--watchdog-s is `{text}`; expected seconds from {MIN_WATCHDOG_S} to {MAX_WATCHDOG_S}"
+            )
+        })
+}
+
+/// Shortest accepted watchdog \[s\]: above a liveness period and a process start.
+pub const MIN_WATCHDOG_S: f64 = 1.0;
+/// Longest accepted watchdog \[s\] (one day).
+pub const MAX_WATCHDOG_S: f64 = 86_400.0;
 
 /// Start-up barriers: process start, a debug build's first step and a joining wheel's start.
 pub const STARTUP_POLICY: WaitPolicy = WaitPolicy {
@@ -114,6 +149,10 @@ pub struct NodeArgs {
     /// Override the scenario's seed.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Watchdog \[s\]: how long a peer that is alive but silent is waited for before this node
+    /// fails (default 30).
+    #[arg(long = "watchdog-s", value_parser = parse_watchdog_s)]
+    pub watchdog: Option<Duration>,
 }
 
 /// Why a node stopped.
@@ -149,7 +188,11 @@ pub enum NodeError {
 pub fn open(args: &NodeArgs) -> Result<(RunConfig, Scenario), NodeError> {
     // The same floating-point mode as `adcs run` in process (bit-identical transports).
     adcs_runtime::fp::flush_subnormals_to_zero();
-    let run = RunConfig::new(&args.run_id)?;
+    let mut run = RunConfig::new(&args.run_id)?;
+    if let Some(w) = args.watchdog {
+        run = run.with_watchdog(w);
+        let _ = WATCHDOG.set(w);
+    }
     let text = std::fs::read_to_string(&args.scenario)
         .map_err(|e| NodeError::Scenario(format!("{}: {e}", args.scenario.display())))?;
     let mut scenario = Scenario::parse(&args.scenario.display().to_string(), &text)

@@ -4,7 +4,7 @@
 
 use adcs_bus::BusNode;
 use adcs_messages::{AttitudeBus, ModeState, SensorFrame, Service};
-use adcs_node_common::{self as common, MODES, NodeArgs, NodeError, STEP_POLICY, barrier};
+use adcs_node_common::{self as common, MODES, NodeArgs, NodeError, barrier};
 use adcs_runtime::roles::ModesRole;
 use clap::Parser;
 use std::process::ExitCode;
@@ -41,8 +41,8 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     let modes = node.publisher::<ModeState>(Service::Modes, None)?;
     barrier(&modes, Service::Modes, &scenario)?;
     for k in 0..scenario.steps() {
-        let att = attitude.wait_for_step(k, &STEP_POLICY)?;
-        let frame = sensors.wait_for_step(k, &STEP_POLICY)?;
+        let att = attitude.wait_for_step(k, &common::step_policy())?;
+        let frame = sensors.wait_for_step(k, &common::step_policy())?;
         modes.send(&role.step(k, &frame, &att))?;
     }
     common::wait_for_recorder_exit(&node)

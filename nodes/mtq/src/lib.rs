@@ -11,7 +11,7 @@ use adcs_messages::{
     WheelStatus,
 };
 use adcs_node_common::{
-    self as common, MTQ, NodeArgs, NodeError, STEP_POLICY, StatusCollector, barrier,
+    self as common, MTQ, NodeArgs, NodeError, StatusCollector, barrier,
 };
 use adcs_runtime::roles::MtqRole;
 use clap::Parser;
@@ -79,21 +79,21 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
         .collect();
     let mut collector = StatusCollector::default();
     for k in 0..scenario.steps() {
-        modes.wait_for_arrival(k, &STEP_POLICY)?;
-        let changes = common::read_membership(&mut membership, k, &STEP_POLICY)?;
+        modes.wait_for_arrival(k, &common::step_policy())?;
+        let changes = common::read_membership(&mut membership, k, &common::step_policy())?;
         for c in &changes {
             if let Ok(name) = c.name_str() {
                 names.entry(c.wheel_id).or_insert_with(|| name.to_string());
             }
         }
         apply_membership(&mut nodes, &changes);
-        let frame = sensors.wait_for_step(k, &STEP_POLICY)?;
-        let att = attitude.wait_for_step(k, &STEP_POLICY)?;
-        let mode = modes.wait_for_step(k, &STEP_POLICY)?;
+        let frame = sensors.wait_for_step(k, &common::step_policy())?;
+        let att = attitude.wait_for_step(k, &common::step_policy())?;
+        let mode = modes.wait_for_step(k, &common::step_policy())?;
         let ids: Vec<u32> = nodes.iter().copied().collect();
         let mut gone = |id: u32| names.get(&id).is_some_and(|n| common::wheel_gone(&node, n));
         let (wheels, dead) =
-            collector.collect_live(&mut status, k, &ids, &STEP_POLICY, &mut gone)?;
+            collector.collect_live(&mut status, k, &ids, &common::step_policy(), &mut gone)?;
         // A dead wheel's node is off the bus from now on (the plant records it lost).
         for id in dead {
             nodes.remove(&id);

@@ -17,7 +17,7 @@ use adcs_messages::{
     WheelAnnounce, WheelCommand, WheelTelemetry,
 };
 use adcs_node_common::{
-    self as common, NodeArgs, NodeError, PLANT, STARTUP_POLICY, STEP_POLICY, barrier,
+    self as common, NodeArgs, NodeError, PLANT, STARTUP_POLICY, barrier,
     expected_subscribers,
 };
 use adcs_runtime::Scenario;
@@ -177,10 +177,10 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
         sensors.send(&frame)?;
         // The dipole is the causally last input (the mtq sends it after every wheel's status,
         // which each wheel sends after its command, and after ModeState): the one wake-up.
-        let d = dipole.wait_for_step(k, &STEP_POLICY)?;
+        let d = dipole.wait_for_step(k, &common::step_policy())?;
         let mut cmds = Vec::with_capacity(commands.len());
         for (id, sub) in commands.iter_mut() {
-            match common::wait_wheel_step(&node, sub, k, &STEP_POLICY)? {
+            match common::wait_wheel_step(&node, sub, k, &common::step_policy())? {
                 Some(c) => cmds.push(c),
                 // The wheel's process died: its rotor is unpowered from this step on.
                 None => {
@@ -193,7 +193,7 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
             commands.remove(id);
         }
         if let Some(sub) = &mut modes {
-            let m = sub.wait_for_step(k, &STEP_POLICY)?;
+            let m = sub.wait_for_step(k, &common::step_policy())?;
             role.apply_modes(&m)?;
         }
         role.advance(&cmds, &d)?;

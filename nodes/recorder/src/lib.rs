@@ -14,7 +14,7 @@ use adcs_messages::{
     AttitudeBus, DipoleCommand, Membership, MembershipChange, ModeState, SensorFrame, Service,
     Truth, WheelCommand, WheelStatus, WheelTelemetry,
 };
-use adcs_node_common::{self as common, NodeArgs, NodeError, RECORDER, STEP_POLICY};
+use adcs_node_common::{self as common, NodeArgs, NodeError, RECORDER};
 use adcs_runtime::{Metrics, Observer, Recorder, StepMessages};
 use clap::Parser;
 use std::collections::BTreeMap;
@@ -110,7 +110,7 @@ fn record(
     metrics_file: &mut impl std::io::Write,
 ) -> Result<(), NodeError> {
     let node = BusNode::new(run, RECORDER)?;
-    let policy = STEP_POLICY;
+    let policy = common::step_policy();
     // Woken by the membership list (a joining wheel's services must be subscribed before the
     // plant goes on) and by the dipole, the causally last message of a step (the mtq sends it
     // after every wheel's status, each wheel its status after its command; see

@@ -45,7 +45,7 @@ use adcs_messages::{
     AnnounceAction, AttitudeBus, Membership, MembershipChange, ModeState, Service, WheelAnnounce,
     WheelCommand, WheelStatus, WheelTelemetry,
 };
-use adcs_node_common::{self as common, NodeArgs, NodeError, STARTUP_POLICY, STEP_POLICY, barrier};
+use adcs_node_common::{self as common, NodeArgs, NodeError, STARTUP_POLICY, barrier};
 use adcs_runtime::roles::{
     WheelRole, live_wheel_spec, wheel_announce, wheel_node_span, wheel_spec,
 };
@@ -191,17 +191,17 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     let mut removed = end_step < scenario.steps();
     for k in start_step..end_step {
         // Wake on the causally last input; the others are then queued.
-        modes.wait_for_arrival(k, &STEP_POLICY)?;
+        modes.wait_for_arrival(k, &common::step_policy())?;
         if k > start_step {
-            let changes = common::read_membership(&mut membership, k, &STEP_POLICY)?;
+            let changes = common::read_membership(&mut membership, k, &common::step_policy())?;
             if removes(&changes, id) {
                 removed = true;
                 break;
             }
         }
-        let att = attitude.wait_for_step(k, &STEP_POLICY)?;
-        let tlm = telemetry.wait_for_step(k, &STEP_POLICY)?;
-        let mode = modes.wait_for_step(k, &STEP_POLICY)?;
+        let att = attitude.wait_for_step(k, &common::step_policy())?;
+        let tlm = telemetry.wait_for_step(k, &common::step_policy())?;
+        let mode = modes.wait_for_step(k, &common::step_policy())?;
         let present = match &mut statuses {
             Some(sub) => Some(registry.of_step(sub, k)?),
             None => None,
