@@ -186,14 +186,12 @@ fn signal(pid: u32, sig: i32) {
 /// Waits up to `limit` for `child`; kills it (and fails the trial) past that.
 fn wait_for(child: &mut Child, limit: Duration, what: &str) -> std::process::Output {
     let start = Instant::now();
+    let mut timed_out = false;
     while child.try_wait().unwrap().is_none() {
         if start.elapsed() > limit {
             let _ = child.kill();
-            let out = child.wait_with_output().unwrap();
-            panic!(
-                "{what}: the launcher did not end within {limit:?}\n{}",
-                describe(&[], &out)
-            );
+            timed_out = true;
+            break;
         }
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -207,11 +205,17 @@ fn wait_for(child: &mut Child, limit: Duration, what: &str) -> std::process::Out
     if let Some(mut e) = child.stderr.take() {
         e.read_to_end(&mut stderr).unwrap();
     }
-    std::process::Output {
+    let out = std::process::Output {
         status: child.wait().unwrap(),
         stdout,
         stderr,
-    }
+    };
+    assert!(
+        !timed_out,
+        "{what}: the launcher did not end within {limit:?}\n{}",
+        describe(&[], &out)
+    );
+    out
 }
 
 /// The recording parses message by message up to its end (possibly a failure's end).

@@ -886,6 +886,55 @@ mod ipc {
 
     struct Wheels {
         by_id: std::collections::BTreeMap<u32, (String, WheelState)>,
+        /// `adcs wheel add` requests whose wheel is not yet on the bus.
+        pending_adds: Vec<PendingAdd>,
+    }
+
+    /// A hot-plug request answered when its wheel joins (or its process dies).
+    struct PendingAdd {
+        id: u32,
+        label: String,
+        /// The request to answer.
+        reply: PathBuf,
+        message: String,
+    }
+
+    /// Answers the pending `adcs wheel add` requests whose wheel has joined (ok) or whose
+    /// process has ended before joining (refused; the name and id are free again).
+    fn answer_adds(
+        wheels: &mut Wheels,
+        children: &Children,
+        control: &super::control::Control,
+    ) {
+        let mut still = Vec::new();
+        for add in std::mem::take(&mut wheels.pending_adds) {
+            let state = wheels.by_id.get(&add.id).map(|w| w.1);
+            let ended = children
+                .nodes
+                .iter()
+                .find(|n| n.label == add.label)
+                .and_then(|n| n.status);
+            match (state, ended) {
+                (Some(WheelState::OnBus | WheelState::Leaving | WheelState::Off), _) => {
+                    control.reply(&add.reply, true, &add.message);
+                }
+                (_, Some(status)) => {
+                    wheels.by_id.remove(&add.id);
+                    control.reply(
+                        &add.reply,
+                        false,
+                        &format!(
+                            "node {} {} before joining the run (see the run's output); its \
+                             name and id are free again",
+                            add.label,
+                            describe(&status)
+                        ),
+                    );
+                }
+                _ => still.push(add),
+            }
+        }
+        wheels.pending_adds = still;
     }
 
     impl Wheels {
@@ -966,13 +1015,17 @@ mod ipc {
                 wheels
                     .by_id
                     .insert(id, (name.clone(), WheelState::Starting));
-                (
-                    true,
-                    format!(
-                        "wheel {name} (id {id}, axis {axis_text}) started in run {run_id}; it \
-                         joins at the first step boundary after it announces itself"
+                // Answered once the wheel is on the bus, or refused if its process dies first
+                // (see `answer_adds`).
+                wheels.pending_adds.push(PendingAdd {
+                    id,
+                    label,
+                    reply: std::path::PathBuf::new(),
+                    message: format!(
+                        "wheel {name} (id {id}, axis {axis_text}) joined run {run_id}"
                     ),
-                )
+                });
+                (true, String::new())
             }
             "remove" => {
                 let name = req["name"].as_str().unwrap_or("");
@@ -1044,6 +1097,7 @@ mod ipc {
         children.spawn("adcs-mtq", common::MTQ, &[])?;
         let mut wheels = Wheels {
             by_id: std::collections::BTreeMap::new(),
+            pending_adds: Vec::new(),
         };
         for w in &s.devices.wheels {
             children.spawn(
@@ -1065,6 +1119,7 @@ mod ipc {
         }
         let control = super::control::Control::new(run_id);
         let mut last_control = Instant::now();
+        let mut last_tick = last_control;
         let total = s.steps();
         let mut line = super::ProgressLine::new("ipc", total, s.simulation.dt_s, Instant::now());
         let mut last_progress = Instant::now();
@@ -1076,8 +1131,29 @@ mod ipc {
                     for (path, req) in control.pending() {
                         let (ok, message) =
                             handle_request(&req, &mut wheels, children, announce, run_id);
-                        control.reply(&path, ok, &message);
+                        match wheels.pending_adds.last_mut() {
+                            Some(add) if ok && message.is_empty() => add.reply = path,
+                            _ => control.reply(&path, ok, &message),
+                        }
                     }
+                    children.check(false);
+                    answer_adds(&mut wheels, children, &control);
+                    // The launcher itself was not scheduled (stopped, suspended) past the
+                    // watchdog: the nodes gave up on it, and the report says why.
+                    let gap = last_control.duration_since(last_tick);
+                    if gap > l.watchdog {
+                        children.failures.push((
+                            0,
+                            format!(
+                                "the launcher (pid {}) was stopped for {:.1} s, past the {} s \
+                                 watchdog",
+                                std::process::id(),
+                                gap.as_secs_f64(),
+                                l.watchdog.as_secs_f64()
+                            ),
+                        ));
+                    }
+                    last_tick = last_control;
                 }
                 match membership.wait_for_step(k, &POLL) {
                     Ok(m) if m.valid & Membership::VALID_MEMBERSHIP == 0 => break,
@@ -1168,6 +1244,13 @@ mod ipc {
         // Requests that came too late are refused, not left waiting.
         for (path, _) in control.pending() {
             control.reply(&path, false, "the run has finished its last step");
+        }
+        for add in std::mem::take(&mut wheels.pending_adds) {
+            control.reply(
+                &add.reply,
+                false,
+                "the run finished its last step before the wheel joined",
+            );
         }
         Ok(())
     }
