@@ -72,8 +72,7 @@ fn next(state: &mut u64) -> u64 {
 }
 
 fn out_dir(name: &str) -> PathBuf {
-    let dir =
-        std::env::temp_dir().join(format!("adcs-fault-test-{}-{name}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!("adcs-fault-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
@@ -100,7 +99,10 @@ fn scenario(dir: &Path) -> String {
             out.push('\n');
         }
     }
-    assert!(!in_timeline_past_end, "roll30 has events past {DURATION_S} s");
+    assert!(
+        !in_timeline_past_end,
+        "roll30 has events past {DURATION_S} s"
+    );
     let path = dir.join("roll30-short.toml");
     std::fs::write(&path, out).unwrap();
     path.to_string_lossy().to_string()
@@ -137,7 +139,10 @@ fn child_named(parent: u32, comm: &str) -> Option<u32> {
         if comm == "adcs-wheel" {
             let cmd = std::fs::read(format!("/proc/{pid}/cmdline")).ok()?;
             let args: Vec<&[u8]> = cmd.split(|b| *b == 0).collect();
-            if !args.windows(2).any(|a| a[0] == b"--wheel" && a[1] == b"rw2") {
+            if !args
+                .windows(2)
+                .any(|a| a[0] == b"--wheel" && a[1] == b"rw2")
+            {
                 return None;
             }
         }
@@ -233,7 +238,11 @@ fn assert_nothing_left(run_id: &str, what: &str) {
     while !processes_of_run(run_id).is_empty() && start.elapsed() < Duration::from_secs(15) {
         std::thread::sleep(Duration::from_millis(50));
     }
-    assert_eq!(processes_of_run(run_id), Vec::<u32>::new(), "{what}: processes");
+    assert_eq!(
+        processes_of_run(run_id),
+        Vec::<u32>::new(),
+        "{what}: processes"
+    );
     let prefix = format!("adcs_{run_id}_");
     let shm: Vec<String> = std::fs::read_dir("/dev/shm")
         .unwrap()
@@ -261,7 +270,14 @@ fn same_files(a: &Path, b: &Path, what: &str) {
 }
 
 /// One trial: launch, wait `delay`, inject `fault` into `target`, check the outcome.
-fn trial(scn: &str, baseline: &Path, target: (&str, &str), fault: Fault, delay: Duration, n: usize) {
+fn trial(
+    scn: &str,
+    baseline: &Path,
+    target: (&str, &str),
+    fault: Fault,
+    delay: Duration,
+    n: usize,
+) {
     let what = format!("{fault:?} of {} after {delay:?} (trial {n})", target.0);
     eprintln!("fault trial: {what}");
     let dir = out_dir(&format!("{}-{fault:?}-{n}", target.0));
@@ -333,9 +349,15 @@ fn trial(scn: &str, baseline: &Path, target: (&str, &str), fault: Fault, delay: 
     let out = wait_for(&mut child, FAIL_BOUND + Duration::from_secs(10), &what);
     let elapsed = injected.elapsed();
     let err = String::from_utf8_lossy(&out.stderr).to_string();
-    let survives = fault == Fault::StopThenResume || (fault == Fault::Kill && target.1 == "adcs-wheel");
+    let survives =
+        fault == Fault::StopThenResume || (fault == Fault::Kill && target.1 == "adcs-wheel");
     if survives {
-        assert_eq!(out.status.code(), Some(0), "{what}\n{}", describe(&[], &out));
+        assert_eq!(
+            out.status.code(),
+            Some(0),
+            "{what}\n{}",
+            describe(&[], &out)
+        );
         if fault == Fault::StopThenResume {
             same_files(baseline, &dir, &what);
         } else {
@@ -350,12 +372,17 @@ fn trial(scn: &str, baseline: &Path, target: (&str, &str), fault: Fault, delay: 
             assert!(lost, "{what}: rw2 not recorded lost: {s}");
         }
     } else {
-        assert_eq!(out.status.code(), Some(1), "{what}\n{}", describe(&[], &out));
+        assert_eq!(
+            out.status.code(),
+            Some(1),
+            "{what}\n{}",
+            describe(&[], &out)
+        );
         // If the victim died after the last step, the run may have completed: it did not here
         // (the delay is in the first half of the run).
         let line = err
             .lines()
-            .find(|l| l.contains("error:"))
+            .find(|l| l.starts_with("error:"))
             .unwrap_or_default()
             .to_string();
         let named = if target.1 == "adcs" {
@@ -364,7 +391,11 @@ fn trial(scn: &str, baseline: &Path, target: (&str, &str), fault: Fault, delay: 
             let after = line.split("node ").nth(1).unwrap_or_default();
             after.starts_with(&format!("{} ", target.0))
         };
-        assert!(named, "{what}: the error does not name {} first: {line}\n{err}", target.0);
+        assert!(
+            named,
+            "{what}: the error does not name {} first: {line}\n{err}",
+            target.0
+        );
         assert!(
             elapsed < FAIL_BOUND + Duration::from_secs_f64(WATCHDOG_S),
             "{what}: failed after {elapsed:?}"

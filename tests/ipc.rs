@@ -652,7 +652,10 @@ fn adcs_ps_reports_and_removes_a_dead_runs_entry() {
     let out = String::from_utf8_lossy(&o.stdout).to_string();
     let err = String::from_utf8_lossy(&o.stderr).to_string();
     assert!(victim.exists(), "a path outside the registry was removed");
-    assert!(err.contains("not a registry entry of a valid run id"), "{err}");
+    assert!(
+        err.contains("not a registry entry of a valid run id"),
+        "{err}"
+    );
     let _ = std::fs::remove_file(&victim);
     let _ = std::fs::remove_file(&evil);
     // The registry is private to the user.
@@ -814,10 +817,19 @@ fn a_wheel_removed_and_added_again_completes_over_ipc_as_in_process() {
 fn set_up_errors_agree_across_transports_and_a_busy_out_dir_is_refused() {
     let dir = out_dir("setup");
     let base = shortened("roll30.toml", 30.0, &dir);
-    // A wheel with zero spin inertia cannot start (a role refuses it at set-up).
-    let text = std::fs::read_to_string(&base)
+    // A hub inertia that is not positive definite parses but the plant refuses it at set-up.
+    let text: String = std::fs::read_to_string(&base)
         .unwrap()
-        .replace("id = 4\n", "id = 4\nparams = { spin_inertia_kg_m2 = 0.0 }\n");
+        .lines()
+        .map(|l| {
+            if l.starts_with("inertia_deployed_kg_m2") {
+                "inertia_deployed_kg_m2 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -5.0]]\n"
+                    .to_string()
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
     let scn = dir.join("bad.toml");
     std::fs::write(&scn, text).unwrap();
     let scn = scn.to_string_lossy().to_string();
@@ -826,24 +838,25 @@ fn set_up_errors_agree_across_transports_and_a_busy_out_dir_is_refused() {
         let o = dir.join(transport).to_string_lossy().to_string();
         let args = ["run", &scn, "--transport", transport, "--out", &o];
         let out = adcs(&args).output().unwrap();
-        if out.status.code() == Some(0) {
-            // The parser accepts no such field: nothing to compare then, the check below
-            // still runs.
-            errors.clear();
-            break;
-        }
         assert_eq!(out.status.code(), Some(2), "{}", describe(&args, &out));
-        errors.push(String::from_utf8_lossy(&out.stderr).to_string());
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(err.contains("set-up"), "{}", describe(&args, &out));
+        errors.push(err);
     }
-    if errors.len() == 2 {
-        assert_eq!(errors[0], errors[1]);
-    }
+    assert_eq!(errors[0], errors[1]);
     // A run in progress holds its output directory.
     let busy = dir.join("busy");
     let b = busy.to_string_lossy().to_string();
     let long = shortened("roll30.toml", 200.0, &dir);
     let mut first = adcs(&[
-        "run", &long, "--transport", "ipc", "--speed", "40", "--out", &b,
+        "run",
+        &long,
+        "--transport",
+        "ipc",
+        "--speed",
+        "40",
+        "--out",
+        &b,
     ])
     .stdout(Stdio::null())
     .stderr(Stdio::null())
@@ -852,7 +865,12 @@ fn set_up_errors_agree_across_transports_and_a_busy_out_dir_is_refused() {
     std::thread::sleep(Duration::from_secs(1));
     let args = ["run", &long, "--out", &b];
     let second = adcs(&args).output().unwrap();
-    assert_eq!(second.status.code(), Some(2), "{}", describe(&args, &second));
+    assert_eq!(
+        second.status.code(),
+        Some(2),
+        "{}",
+        describe(&args, &second)
+    );
     assert!(
         String::from_utf8_lossy(&second.stderr).contains("another run is writing"),
         "{}",

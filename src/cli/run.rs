@@ -901,11 +901,7 @@ mod ipc {
 
     /// Answers the pending `adcs wheel add` requests whose wheel has joined (ok) or whose
     /// process has ended before joining (refused; the name and id are free again).
-    fn answer_adds(
-        wheels: &mut Wheels,
-        children: &Children,
-        control: &super::control::Control,
-    ) {
+    fn answer_adds(wheels: &mut Wheels, children: &Children, control: &super::control::Control) {
         let mut still = Vec::new();
         for add in std::mem::take(&mut wheels.pending_adds) {
             let state = wheels.by_id.get(&add.id).map(|w| w.1);

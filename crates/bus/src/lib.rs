@@ -157,7 +157,11 @@ pub fn ensure_private_dir(dir: &StdPath) -> Result<(), BusError> {
         path: dir.to_path_buf(),
         source,
     };
-    match std::fs::DirBuilder::new().recursive(true).mode(0o700).create(dir) {
+    match std::fs::DirBuilder::new()
+        .recursive(true)
+        .mode(0o700)
+        .create(dir)
+    {
         Ok(()) => {}
         Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
         Err(e) => return Err(io_err(e)),

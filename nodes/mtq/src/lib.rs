@@ -10,9 +10,7 @@ use adcs_messages::{
     AttitudeBus, DipoleCommand, Membership, MembershipChange, ModeState, SensorFrame, Service,
     WheelStatus,
 };
-use adcs_node_common::{
-    self as common, MTQ, NodeArgs, NodeError, StatusCollector, barrier,
-};
+use adcs_node_common::{self as common, MTQ, NodeArgs, NodeError, StatusCollector, barrier};
 use adcs_runtime::roles::MtqRole;
 use clap::Parser;
 use std::collections::{BTreeMap, BTreeSet};

@@ -17,8 +17,7 @@ use adcs_messages::{
     WheelAnnounce, WheelCommand, WheelTelemetry,
 };
 use adcs_node_common::{
-    self as common, NodeArgs, NodeError, PLANT, STARTUP_POLICY, barrier,
-    expected_subscribers,
+    self as common, NodeArgs, NodeError, PLANT, STARTUP_POLICY, barrier, expected_subscribers,
 };
 use adcs_runtime::Scenario;
 use adcs_runtime::roles::{LiveChange, PlantRole, spec_from_announce};
