@@ -223,13 +223,23 @@ fn wait_for(child: &mut Child, limit: Duration, what: &str) -> std::process::Out
     out
 }
 
-/// The recording parses message by message up to its end (possibly a failure's end).
-fn recording_readable(mcap: &Path) -> usize {
+/// The recording parses message by message up to its end (possibly a failure's end). A
+/// recorder killed with `kill -9` cannot finalise its file: then its messages read up to the
+/// torn end (the last complete record), which is all that `torn_end_allowed` accepts.
+fn recording_readable(mcap: &Path, torn_end_allowed: bool) -> usize {
     let bytes = std::fs::read(mcap).unwrap();
-    mcap::MessageStream::new(&bytes)
-        .unwrap()
-        .map(|m| m.expect("every message of the recording reads"))
-        .count()
+    let mut n = 0;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        match m {
+            Ok(_) => n += 1,
+            Err(e) if torn_end_allowed => {
+                eprintln!("recording of a killed recorder: {n} messages, then {e}");
+                break;
+            }
+            Err(e) => panic!("{}: message {n} does not read: {e}", mcap.display()),
+        }
+    }
+    n
 }
 
 /// Nothing of run `run_id` is left: processes, shared memory, registry entry.
@@ -334,7 +344,7 @@ fn trial(
             Vec::<u32>::new(),
             "{what}: orphan nodes"
         );
-        recording_readable(&dir.join("run.mcap"));
+        recording_readable(&dir.join("run.mcap"), false);
         // The next `adcs ps` collects the dead run's entry and resources.
         let ps = common::run(&["ps"]);
         assert!(
@@ -401,7 +411,8 @@ fn trial(
             "{what}: failed after {elapsed:?}"
         );
         assert!(dir.join("summary.json").exists(), "{what}: no summary.json");
-        recording_readable(&dir.join("run.mcap"));
+        let torn = fault == Fault::Kill && target.1 == "adcs-recorder";
+        recording_readable(&dir.join("run.mcap"), torn);
     }
     assert_nothing_left(&run_id, &what);
     let _ = std::fs::remove_dir_all(&dir);
@@ -421,7 +432,12 @@ fn faults_on_every_node_kind_are_survived_or_reported_naming_the_node() {
     assert!(out.status.success(), "{}", describe(&[], &out));
     let mut rng = seed;
     for n in 0..trials() {
-        for target in TARGETS {
+        // `ADCS_FAULT_ONLY=recorder,launcher` runs a subset of the node kinds.
+        let only = std::env::var("ADCS_FAULT_ONLY").unwrap_or_default();
+        for target in TARGETS
+            .into_iter()
+            .filter(|t| only.is_empty() || only.split(',').any(|o| t.0.starts_with(o)))
+        {
             for fault in [Fault::Kill, Fault::StopThenResume, Fault::StopForever] {
                 // Inject within the first half of the 7.5 s run (after start-up).
                 let delay = Duration::from_millis(500 + next(&mut rng) % 3000);
