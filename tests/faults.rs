@@ -411,7 +411,10 @@ fn trial(
             "{what}: failed after {elapsed:?}"
         );
         assert!(dir.join("summary.json").exists(), "{what}: no summary.json");
-        let torn = fault == Fault::Kill && target.1 == "adcs-recorder";
+        // A recorder killed (by us, or by the launcher after its grace when stopped forever)
+        // cannot finalise: its file reads up to the torn end only. Known gap (issue 17): the
+        // unfinished chunk is lost, so such a recording may hold 0 readable messages.
+        let torn = target.1 == "adcs-recorder";
         recording_readable(&dir.join("run.mcap"), torn);
     }
     assert_nothing_left(&run_id, &what);
