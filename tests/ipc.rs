@@ -293,9 +293,15 @@ fn wheel_process(pid: u32, name: &str) -> Option<u32> {
     })
 }
 
-/// The run id the launcher `pid` registered in `/tmp/adcs-runs`.
+/// The per-user run registry (`/tmp/adcs-<uid>/runs.d`).
+fn runs_dir() -> PathBuf {
+    // SAFETY: geteuid has no preconditions.
+    PathBuf::from(format!("/tmp/adcs-{}/runs.d", unsafe { libc::geteuid() }))
+}
+
+/// The run id the launcher `pid` registered in the run registry.
 fn registered_run(pid: u32) -> Option<String> {
-    std::fs::read_dir("/tmp/adcs-runs")
+    std::fs::read_dir(runs_dir())
         .ok()?
         .flatten()
         .filter_map(|e| {
@@ -623,13 +629,39 @@ fn adcs_ps_reports_and_removes_a_dead_runs_entry() {
     let pid = gone.id();
     gone.wait().unwrap();
     let run_id = format!("dead{pid:x}");
-    std::fs::create_dir_all("/tmp/adcs-runs").unwrap();
-    let entry = Path::new("/tmp/adcs-runs").join(format!("{run_id}.json"));
+    // The registry exists once any ipc run or `adcs ps` made it.
+    let _ = run(&["ps"]);
+    let entry = runs_dir().join(format!("{run_id}.json"));
     let text = format!(
         r#"{{"run_id":"{run_id}","pid":{pid},"scenario":"x.toml","out":"/tmp","start_unix_s":0.0}}"#
     );
     std::fs::write(&entry, text).unwrap();
-    let out = String::from_utf8_lossy(&run(&["ps"]).stdout).to_string();
+    // Issue 17: an entry whose run id leads out of the registry is ignored, nothing of it is
+    // removed (here a file next to the registry that `../<id>.json` would name).
+    let victim = runs_dir()
+        .parent()
+        .unwrap()
+        .join(format!("victim{pid:x}.json"));
+    std::fs::write(&victim, "{}").unwrap();
+    let evil = runs_dir().join(format!("evil{pid:x}.json"));
+    let text = format!(
+        r#"{{"run_id":"../victim{pid:x}","pid":{pid},"scenario":"x.toml","out":"/tmp","start_unix_s":0.0}}"#
+    );
+    std::fs::write(&evil, text).unwrap();
+    let o = run(&["ps"]);
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(victim.exists(), "a path outside the registry was removed");
+    assert!(
+        err.contains("not a registry entry of a valid run id"),
+        "{err}"
+    );
+    let _ = std::fs::remove_file(&victim);
+    let _ = std::fs::remove_file(&evil);
+    // The registry is private to the user.
+    use std::os::unix::fs::PermissionsExt;
+    let mode = std::fs::metadata(runs_dir()).unwrap().permissions().mode();
+    assert_eq!(mode & 0o077, 0, "registry mode {mode:o}");
     assert!(
         out.contains(&format!("run {run_id}  dead  launcher pid {pid}")),
         "{out}"
@@ -745,4 +777,106 @@ fn sigint_stops_both_transports_cleanly_with_the_recording_finalised() {
             assert_eq!(shm_left_by(pid), Vec::<String>::new());
         }
     }
+}
+
+/// Issue 17 (defect 9): a wheel removed by the timeline and added again later completes over
+/// ipc as in process (it used to deadlock at the re-add), bit-identical.
+#[test]
+fn a_wheel_removed_and_added_again_completes_over_ipc_as_in_process() {
+    let dir = out_dir("readd");
+    let base = shortened("roll30.toml", 60.0, &dir);
+    let mut text = std::fs::read_to_string(&base).unwrap();
+    text.push_str(
+        "\n[[timeline]]\nt_s = 15.0\nevent = \"remove_wheel\"\nwheel = \"rw4\"\n\n\
+         [[timeline]]\nt_s = 30.0\nevent = \"add_wheel\"\n\
+         wheel = { name = \"rw4\", id = 4, axis = [0.0, -0.8660254037844387, 0.5] }\n",
+    );
+    let scn = dir.join("readd.toml");
+    std::fs::write(&scn, text).unwrap();
+    let scn = scn.to_string_lossy().to_string();
+    let outs = [dir.join("inproc"), dir.join("ipc")];
+    for (out, transport) in outs.iter().zip(["inproc", "ipc"]) {
+        let o = out.to_string_lossy().to_string();
+        let args = ["run", &scn, "--transport", transport, "--out", &o];
+        let mut child = adcs(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let status = wait_with_limit(&mut child, Duration::from_secs(120));
+        let out = child.wait_with_output().unwrap();
+        assert!(status.success(), "{}", describe(&args, &out));
+    }
+    same_files(&outs[0], &outs[1], "remove then add rw4");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Issue 17 (defects 3 and 9): a set-up error exits 2 with the same message over both
+/// transports, and a second run into a directory that a run is writing is refused.
+#[test]
+fn set_up_errors_agree_across_transports_and_a_busy_out_dir_is_refused() {
+    let dir = out_dir("setup");
+    let base = shortened("roll30.toml", 30.0, &dir);
+    // A hub inertia that is not positive definite parses but the plant refuses it at set-up.
+    let text: String = std::fs::read_to_string(&base)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            if l.starts_with("inertia_deployed_kg_m2") {
+                "inertia_deployed_kg_m2 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, -5.0]]\n"
+                    .to_string()
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    let scn = dir.join("bad.toml");
+    std::fs::write(&scn, text).unwrap();
+    let scn = scn.to_string_lossy().to_string();
+    let mut errors = Vec::new();
+    for transport in ["inproc", "ipc"] {
+        let o = dir.join(transport).to_string_lossy().to_string();
+        let args = ["run", &scn, "--transport", transport, "--out", &o];
+        let out = adcs(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{}", describe(&args, &out));
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(err.contains("set-up"), "{}", describe(&args, &out));
+        errors.push(err);
+    }
+    assert_eq!(errors[0], errors[1]);
+    // A run in progress holds its output directory.
+    let busy = dir.join("busy");
+    let b = busy.to_string_lossy().to_string();
+    let long = shortened("roll30.toml", 200.0, &dir);
+    let mut first = adcs(&[
+        "run",
+        &long,
+        "--transport",
+        "ipc",
+        "--speed",
+        "40",
+        "--out",
+        &b,
+    ])
+    .stdout(Stdio::null())
+    .stderr(Stdio::null())
+    .spawn()
+    .unwrap();
+    std::thread::sleep(Duration::from_secs(1));
+    let args = ["run", &long, "--out", &b];
+    let second = adcs(&args).output().unwrap();
+    assert_eq!(
+        second.status.code(),
+        Some(2),
+        "{}",
+        describe(&args, &second)
+    );
+    assert!(
+        String::from_utf8_lossy(&second.stderr).contains("another run is writing"),
+        "{}",
+        describe(&args, &second)
+    );
+    let _ = first.kill();
+    let _ = first.wait();
+    let _ = std::fs::remove_dir_all(&dir);
 }
