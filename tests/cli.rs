@@ -177,6 +177,109 @@ fn env_eval_names_the_missing_column_and_the_bad_line() {
 }
 
 #[test]
+fn env_eval_without_a_magnetic_model_gives_the_sun_past_every_model() {
+    // 2030.5 is beyond every model's validity: with `--magnetic none` the Sun and GMST still come
+    // out (the same as with a model for an epoch a model covers) and the field columns are empty.
+    let path = temp_file(
+        "late.csv",
+        "utc,lat_deg,lon_deg,alt_km\n2030-07-02T12:00:00Z,10,20,500\n",
+    );
+    let p = path.to_string_lossy().to_string();
+    let args = ["env", "eval", "--input", &p, "--magnetic", "none"];
+    let out = adcs(&args);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&args, &out));
+    let (header, rows) = csv_rows(&out);
+    assert_eq!(rows.len(), 1, "{}", describe(&args, &out));
+    let sun = [
+        col(&header, &rows[0], "sun_x"),
+        col(&header, &rows[0], "sun_y"),
+        col(&header, &rows[0], "sun_z"),
+    ];
+    let norm = sun.iter().map(|c| c * c).sum::<f64>().sqrt();
+    assert!((norm - 1.0).abs() < 1e-6, "{sun:?}");
+    // Early July: the Sun is north of the equator, near its +23.4° declination.
+    assert!((sun[2].asin().to_degrees() - 23.1).abs() < 0.5, "{sun:?}");
+    let b = header.iter().position(|h| h == "b_north_nT").expect("column");
+    assert_eq!(rows[0][b], "", "{}", describe(&args, &out));
+    let args = ["env", "eval", "--input", &p, "--magnetic", "nothing"];
+    let out = adcs(&args);
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&args, &out));
+}
+
+#[test]
+fn scenarios_are_listed_shown_and_found_by_name() {
+    let args = ["scenario", "list"];
+    let out = adcs(&args);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&args, &out));
+    let list = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(list.lines().any(|l| l.starts_with("roll30 ")), "{list}");
+    assert!(list.lines().any(|l| l.starts_with("infante_mission ")), "{list}");
+
+    let args = ["scenario", "show", "roll30"];
+    let out = adcs(&args);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&args, &out));
+    let on_disk = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/roll30.toml"),
+    )
+    .expect("roll30.toml");
+    assert_eq!(String::from_utf8_lossy(&out.stdout).trim_end(), on_disk.trim_end());
+
+    let args = ["scenario", "check", "roll30"];
+    let out = adcs(&args);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&args, &out));
+    let args = ["scenario", "check", "no_such_scenario"];
+    let out = adcs(&args);
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&args, &out));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("roll30"),
+        "{}",
+        describe(&args, &out)
+    );
+}
+
+#[test]
+fn one_overridden_sensor_field_keeps_the_other_defaults() {
+    let roll30 = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/roll30.toml"),
+    )
+    .expect("roll30.toml");
+    let path = temp_file(
+        "partial.toml",
+        &format!("{roll30}\n[devices.sensors.gyro_precise]\narw_rad_per_sqrt_s = 1e-6\n"),
+    );
+    let p = path.to_string_lossy().to_string();
+    let args = ["scenario", "show", "--resolved", &p];
+    let out = adcs(&args);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&args, &out));
+    let resolved = String::from_utf8_lossy(&out.stdout).to_string();
+    let table = resolved
+        .split("[devices.sensors.gyro_precise]")
+        .nth(1)
+        .expect("the resolved scenario has the precise gyro");
+    let value = |key: &str| -> f64 {
+        table
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("{key} = ")))
+            .and_then(|v| v.trim().parse().ok())
+            .unwrap_or_else(|| panic!("no {key} in {resolved}"))
+    };
+    assert_eq!(value("arw_rad_per_sqrt_s"), 1e-6);
+    // The STIM210's 900 s bias correlation time (thesis table 4) is kept.
+    assert_eq!(value("bias_correlation_time_s"), 900.0);
+    // A misspelt key inside the merged table is still refused, with its line.
+    let path = temp_file(
+        "misspelt.toml",
+        &format!("{roll30}\n[devices.sensors.gyro_precise]\narw_rad_per_sqrt = 1e-6\n"),
+    );
+    let p = path.to_string_lossy().to_string();
+    let args = ["scenario", "check", &p];
+    let out = adcs(&args);
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&args, &out));
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(err.contains("arw_rad_per_sqrt") && err.contains("line"), "{err}");
+}
+
+#[test]
 fn env_eval_refuses_an_epoch_outside_the_model() {
     let path = temp_file(
         "old.csv",

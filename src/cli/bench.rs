@@ -53,7 +53,7 @@ pub struct BenchArgs {
     /// reported.
     #[arg(long, default_value_t = 3)]
     repeat: usize,
-    /// Simulated duration of every scenario \[s\] (default: each scenario's own).
+    /// Simulated duration of every scenario in seconds (default: each scenario's own).
     #[arg(long)]
     duration_s: Option<f64>,
     /// Timed rounds of the raw event chain.

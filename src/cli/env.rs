@@ -34,9 +34,10 @@ pub struct EvalArgs {
     /// CSV file of points.
     #[arg(long)]
     input: PathBuf,
-    /// Magnetic model: wmm2025, wmm2015v2, wmm2015, igrf14 or dipole (degree 1 of IGRF-14).
-    #[arg(long, default_value = "igrf14")]
-    magnetic: ModelKind,
+    /// Magnetic model: wmm2025, wmm2015v2, wmm2015, igrf14, dipole (degree 1 of IGRF-14) or
+    /// none (no field columns: time, Sun, eclipse and atmosphere for epochs no model covers).
+    #[arg(long, default_value = "igrf14", value_parser = magnetic_choice)]
+    magnetic: MagneticChoice,
     /// F10.7 solar flux of the previous day (sfu).
     #[arg(long, default_value_t = 150.0)]
     f107: f64,
@@ -46,6 +47,19 @@ pub struct EvalArgs {
     /// Daily Ap geomagnetic index.
     #[arg(long, default_value_t = 4.0)]
     ap: f64,
+}
+
+/// `--magnetic`: a model, or none.
+#[derive(Debug, Clone, Copy)]
+pub struct MagneticChoice(Option<ModelKind>);
+
+fn magnetic_choice(s: &str) -> Result<MagneticChoice, String> {
+    if s == "none" {
+        return Ok(MagneticChoice(None));
+    }
+    s.parse::<ModelKind>()
+        .map(|k| MagneticChoice(Some(k)))
+        .map_err(|e| format!("{e}; expected wmm2025, wmm2015v2, wmm2015, igrf14, dipole or none"))
 }
 
 /// Runs the command.
@@ -139,14 +153,21 @@ fn eval(args: &EvalArgs) -> Result<(), Failure> {
         let dark = eclipse(&r_gci, &sun, &shadow).eclipse;
 
         let year = decimal_year(&epoch);
-        let model = Model::from_kind(args.magnetic, year)
-            .map_err(|e| Failure::Input(format!("{file}: line {line}: {e}")))?;
-        let b = model
-            .field_ned(
-                &adcs_geomag::Geodetic::from_degrees(lat_deg, lon_deg, alt_km * 1e3),
-                year,
-            )
-            .map_err(|e| Failure::Input(format!("{file}: line {line}: {e}")))?;
+        // Empty field columns when no model is asked for (`--magnetic none`).
+        let b_ned = match args.magnetic.0 {
+            Some(kind) => {
+                let model = Model::from_kind(kind, year)
+                    .map_err(|e| Failure::Input(format!("{file}: line {line}: {e}")))?;
+                let b = model
+                    .field_ned(
+                        &adcs_geomag::Geodetic::from_degrees(lat_deg, lon_deg, alt_km * 1e3),
+                        year,
+                    )
+                    .map_err(|e| Failure::Input(format!("{file}: line {line}: {e}")))?;
+                format!("{:.3},{:.3},{:.3}", b.x_nt(), b.y_nt(), b.z_nt())
+            }
+            None => ",,".to_string(),
+        };
 
         // Day of year as the integer day number (1 = 1 January) the model expects.
         let doy = day_of_year(&epoch).floor() as u16;
@@ -168,7 +189,7 @@ fn eval(args: &EvalArgs) -> Result<(), Failure> {
         write_line(
             &mut out,
             format_args!(
-                "{},{:.9},{:.9},{:.9},{:.9},{:.9},{},{:.3},{:.3},{:.3},{:.6e},{:.3}",
+                "{},{:.9},{:.9},{:.9},{:.9},{:.9},{},{b_ned},{:.6e},{:.3}",
                 record.iter().collect::<Vec<_>>().join(","),
                 jd.jd(),
                 gmst.to_degrees(),
@@ -176,9 +197,6 @@ fn eval(args: &EvalArgs) -> Result<(), Failure> {
                 sun.unit_gci.y,
                 sun.unit_gci.z,
                 u8::from(dark),
-                b.x_nt(),
-                b.y_nt(),
-                b.z_nt(),
                 atmosphere.rho_kg_m3(),
                 atmosphere.t_alt_k()
             ),

@@ -15,6 +15,7 @@ mod orbit;
 mod replay;
 mod report;
 mod run;
+mod scenario;
 mod sensor;
 mod study;
 
@@ -62,12 +63,12 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Run a scenario (default: the embedded 30° roll of scenarios/roll30.toml) and write
-    /// `summary.json` and `timeseries.csv` to the output directory.
+    /// Run a scenario (default: the embedded 36-hour mission of scenarios/infante_mission.toml)
+    /// and write its summary, time series and recording to the output directory.
     Run(run::RunArgs),
-    /// Scenario files.
+    /// Scenario files: check, list, show (resolved), the reference of every field.
     #[command(subcommand)]
-    Scenario(run::ScenarioCommand),
+    Scenario(scenario::ScenarioCommand),
     /// Figures of a recorded run (PNG and SVG) and an HTML page with its summary.
     Report(report::ReportArgs),
     /// Feed one node the inputs recorded in a run and compare its outputs with the recorded
@@ -114,7 +115,7 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run::run(&args),
-        Command::Scenario(cmd) => run::scenario(&cmd),
+        Command::Scenario(cmd) => scenario::run(&cmd),
         Command::Report(args) => report::run(&args),
         Command::Replay(args) => replay::run(&args),
         Command::Export(args) => export::run(&args),

@@ -58,10 +58,10 @@ pub struct PlanArgs {
     /// sbatch: at most P tasks at once (`--array=0-(K-1)%P`).
     #[arg(long)]
     max_parallel: Option<u64>,
-    /// sbatch: time limit per task \[min\].
+    /// sbatch: time limit per task in minutes.
     #[arg(long, default_value_t = 30)]
     time_min: u64,
-    /// sbatch: memory per task \[MB\].
+    /// sbatch: memory per task in MB.
     #[arg(long, default_value_t = 1024)]
     mem_mb: u64,
     /// sbatch: CPUs per task (the task runs that many runs in parallel).

@@ -49,7 +49,7 @@ struct Record {
     mode_flags: Vec<u32>,
     /// Wheel momentum in body axes Σ hₗ aₗ from the wheel nodes' reports: (t, [x, y, z]).
     wheel_body: (Vec<f64>, [Vec<f64>; 3]),
-    /// SAR targets (`/views/sar_target`): longitudes and latitudes \[deg\].
+    /// SAR targets (`/views/sar_target`): longitudes and latitudes in degrees.
     sar_lon_deg: Vec<f64>,
     sar_lat_deg: Vec<f64>,
 }

@@ -1,4 +1,4 @@
-//! `adcs run` and `adcs scenario check`.
+//! `adcs run`.
 
 use super::Failure;
 use adcs_runtime::{
@@ -24,8 +24,8 @@ pub enum Transport {
 
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// Scenario file (TOML). Default: the embedded scenarios/infante_mission.toml (the 36-hour
-    /// mission of thesis ch. 12).
+    /// Scenario file (TOML), or the name of a scenario of scenarios/ (`roll30`; `adcs scenario
+    /// list`). Default: the embedded infante_mission (the 36-hour mission of thesis ch. 12).
     scenario: Option<PathBuf>,
     /// Output directory (default: `runs/SCENARIO-seedN`).
     #[arg(long)]
@@ -42,22 +42,9 @@ pub struct RunArgs {
     transport: Transport,
 }
 
-#[derive(Debug, Subcommand)]
-pub enum ScenarioCommand {
-    /// Validate a scenario without running it.
-    Check {
-        /// Scenario file.
-        file: PathBuf,
-    },
-}
-
 fn load(path: Option<&PathBuf>) -> Result<(String, String, Scenario), Failure> {
     let (name, text) = match path {
-        Some(p) => (
-            p.display().to_string(),
-            std::fs::read_to_string(p)
-                .map_err(|e| Failure::Input(format!("{}: {e}", p.display())))?,
-        ),
+        Some(p) => super::scenario::read(p)?,
         None => (
             MISSION_SCENARIO_NAME.to_string(),
             MISSION_SCENARIO.to_string(),
@@ -65,20 +52,6 @@ fn load(path: Option<&PathBuf>) -> Result<(String, String, Scenario), Failure> {
     };
     let scenario = Scenario::parse(&name, &text).map_err(|e| Failure::Input(e.to_string()))?;
     Ok((name, text, scenario))
-}
-
-/// Runs `adcs scenario …`.
-pub fn scenario(cmd: &ScenarioCommand) -> Result<(), Failure> {
-    let ScenarioCommand::Check { file } = cmd;
-    let (name, _, s) = load(Some(file))?;
-    println!(
-        "{name}: ok ({} steps of {} s, {} wheels, {} timeline events)",
-        s.steps(),
-        s.simulation.dt_s,
-        s.devices.wheels.len(),
-        s.timeline.len()
-    );
-    Ok(())
 }
 
 /// The progress line on stderr (only when stderr is a terminal), the same for both transports:

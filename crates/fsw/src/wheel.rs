@@ -68,7 +68,7 @@ use crate::error::{FswError, check_non_negative, check_positive};
 use crate::{arr3, finite, inertia_from_bus, unit_axis, vec3};
 
 /// How the wheel turns the control torque into its own share.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DistributionLaw {
     /// Eq. 132, `u = w · L`: needs nothing but the own axis (the thesis' law).

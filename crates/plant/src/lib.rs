@@ -111,7 +111,7 @@ fn model_err(step: u64, model: &'static str) -> impl Fn(&dyn std::fmt::Display) 
 }
 
 /// Space weather for NRLMSISE-00 (thesis defaults 150 / 150 / 4).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SpaceWeather {
     /// F10.7 of the previous day \[sfu\].
@@ -133,7 +133,7 @@ impl Default for SpaceWeather {
 }
 
 /// Which disturbances act on the body.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DisturbanceSwitches {
     /// Gravity-gradient torque.
@@ -203,7 +203,7 @@ impl SensorSuite {
 }
 
 /// A switchable device.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Device {
     /// Coarse gyro.
@@ -308,7 +308,7 @@ pub struct DeviceRequests {
 }
 
 /// A deployable part.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Deployable {
     /// The two solar wings.

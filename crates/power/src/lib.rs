@@ -23,7 +23,7 @@
 //! - Powers are held over a step (the caller's bus step).
 
 use nalgebra::Vector3;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// Solar irradiance at 1 AU \[W/m²\] (total solar irradiance, Kopp & Lean 2011: 1360.8 ± 0.5).
 pub const SOLAR_CONSTANT_W_M2: f64 = 1361.0;
@@ -49,7 +49,7 @@ fn bad(field: &str, message: &str) -> PowerError {
 }
 
 /// One flat solar panel.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolarPanel {
     /// Outward normal of the cells, body axes (normalised on use).
@@ -186,7 +186,7 @@ fn default_solar() -> f64 {
 }
 
 /// Power loads of the devices \[W\], summed by the plant over what is powered.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Loads {
     /// Always-on consumers (computers, radio, heaters) \[W\].
@@ -210,7 +210,7 @@ pub struct Loads {
 }
 
 /// `[power]` of a scenario.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PowerParams {
     /// Battery capacity \[Wh\].

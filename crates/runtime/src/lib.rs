@@ -9,6 +9,8 @@ pub mod recorder;
 pub mod replay;
 pub mod roles;
 pub mod scenario;
+pub mod scenario_defaults;
+pub mod scenario_reference;
 pub mod summary;
 pub mod views;
 

@@ -71,7 +71,7 @@ pub const META_BUS_EVERY_STEPS: &str = "bus_every_steps";
 /// [`LONG_RUN_S`] record the bus messages of every [`LONG_RUN_BUS_PERIOD_S`] by default (every
 /// channel, all fields, bit-exact values, at 0.1 Hz: plots and reports work, replay refuses), and
 /// `bus_period_s = dt` asks for every step.
-#[derive(Debug, Clone, Default, PartialEq, serde::Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RecordingSpec {
     /// Simulated time between two recorded steps of the bus messages \[s\], rounded to whole

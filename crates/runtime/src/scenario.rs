@@ -20,7 +20,7 @@ use adcs_plant::{
 };
 use adcs_power::PowerParams;
 use nalgebra::{Matrix3, Unit, UnitQuaternion, Vector3};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// A scenario file could not be used.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -50,7 +50,7 @@ pub enum ScenarioError {
 }
 
 /// `[simulation]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Simulation {
     /// Start epoch, ISO 8601 UTC.
@@ -76,7 +76,7 @@ fn ten() -> u32 {
 }
 
 /// `[orbit]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum OrbitSpec {
     /// Sun-synchronous: inclination from J2, node from the local time of the ascending node.
@@ -111,7 +111,7 @@ pub enum OrbitSpec {
 }
 
 /// Direction of the pass at the start.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Pass {
     /// Northbound.
@@ -121,7 +121,7 @@ pub enum Pass {
 }
 
 /// `[spacecraft]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SpacecraftSpec {
     /// Hub inertia with the panels stowed, rows \[kg m²\].
@@ -143,7 +143,7 @@ pub struct SpacecraftSpec {
     #[serde(default)]
     pub initial_attitude_lvlh_euler123_deg: Option<[f64; 3]>,
     /// Outer geometry and centre of mass; default: Infante (thesis §3).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::scenario_defaults::geometry")]
     pub geometry: Option<Geometry>,
 }
 
@@ -152,12 +152,13 @@ fn identity_q() -> [f64; 4] {
 }
 
 /// `[environment]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct EnvironmentSpec {
     /// Geomagnetic model: `wmm2015`, `wmm2015v2`, `wmm2025`, `igrf14` or `dipole`.
     pub magnetic_model: ModelKind,
     /// Space weather for NRLMSISE-00.
+    #[serde(deserialize_with = "crate::scenario_defaults::space_weather")]
     pub space_weather: SpaceWeather,
     /// Which disturbances act.
     pub disturbances: DisturbanceSwitches,
@@ -182,7 +183,7 @@ impl Default for EnvironmentSpec {
 }
 
 /// One reaction wheel in `[[devices.wheels]]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WheelSpec {
     /// Unique name.
@@ -194,8 +195,9 @@ pub struct WheelSpec {
     /// Initial rotor speed \[rpm\].
     #[serde(default)]
     pub initial_speed_rpm: f64,
-    /// Motor and rotor parameters; default: the table 7 wheel.
-    #[serde(default)]
+    /// Motor and rotor parameters; default: the table 7 wheel (a partial table keeps the other
+    /// values of it).
+    #[serde(default, deserialize_with = "crate::scenario_defaults::wheel_params")]
     pub params: Option<WheelParams>,
     /// How this wheel's node shares the control torque: `dot` (default, eq. 132),
     /// `pseudo_inverse` (its row of the central eq. 101–102 for the scenario's initial wheels),
@@ -205,7 +207,7 @@ pub struct WheelSpec {
 }
 
 /// A sensor of the suite, by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum SensorName {
     /// Coarse gyro.
@@ -223,22 +225,28 @@ pub enum SensorName {
 }
 
 /// `[devices.sensors]`: the suite of thesis §3 with datasheet defaults (BMG250, STIM210, six-face
-/// sun sensor, IIS2MDC, BMM150, KU Leuven star tracker). A table replaces a device's parameters
-/// (every field of that device's parameter struct is required); `not_fitted` removes devices.
-#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+/// sun sensor, IIS2MDC, BMM150, KU Leuven star tracker). A device's table merges over its datasheet
+/// values (the keys it leaves out keep them); `not_fitted` removes devices.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SensorsSpec {
     /// Coarse gyro parameters.
+    #[serde(default, deserialize_with = "crate::scenario_defaults::gyro_coarse")]
     pub gyro_coarse: Option<adcs_sensors::gyro::GyroParams>,
     /// Precise gyro parameters.
+    #[serde(default, deserialize_with = "crate::scenario_defaults::gyro_precise")]
     pub gyro_precise: Option<adcs_sensors::gyro::GyroParams>,
     /// Sun sensor parameters.
+    #[serde(default, deserialize_with = "crate::scenario_defaults::sun_sensor")]
     pub sun_sensor: Option<adcs_sensors::sun_sensor::SunSensorParams>,
     /// Inner magnetometer parameters.
+    #[serde(default, deserialize_with = "crate::scenario_defaults::mag_inner")]
     pub mag_inner: Option<adcs_sensors::magnetometer::MagnetometerParams>,
     /// Outer magnetometer parameters.
+    #[serde(default, deserialize_with = "crate::scenario_defaults::mag_outer")]
     pub mag_outer: Option<adcs_sensors::magnetometer::MagnetometerParams>,
     /// Star tracker parameters.
+    #[serde(default, deserialize_with = "crate::scenario_defaults::star_tracker")]
     pub star_tracker: Option<adcs_sensors::star_tracker::StarTrackerParams>,
     /// Devices not carried at all.
     #[serde(default)]
@@ -273,7 +281,7 @@ impl SensorsSpec {
 }
 
 /// `[devices]`.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Devices {
     /// Reaction wheels.
@@ -287,7 +295,7 @@ pub struct Devices {
 }
 
 /// One `[[timeline]]` entry.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "event", rename_all = "snake_case", deny_unknown_fields)]
 pub enum TimelineEvent {
     /// A wheel stops: `mode` is `unpowered` (friction spin-down) or `stuck` (seized).
@@ -402,7 +410,7 @@ impl TimelineEvent {
 }
 
 /// How a wheel fails.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FailureMode {
     /// Motor unpowered: friction spin-down.
@@ -412,7 +420,7 @@ pub enum FailureMode {
 }
 
 /// `[control]`: the flight-software settings of the run.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControlSpec {
     /// `mekf` (the estimator on the sensors) or `perfect` (truth passed through).
@@ -444,7 +452,7 @@ impl Default for ControlSpec {
 }
 
 /// Where the attitude estimate comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Navigation {
     /// The MEKF on the simulated sensors.
@@ -454,7 +462,7 @@ pub enum Navigation {
 }
 
 /// A whole scenario.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// `[simulation]`.
@@ -804,7 +812,9 @@ impl Scenario {
             None => adcs_attitude::from_thesis(sc.initial_attitude_q_bi)
                 .map_err(|e| format!("spacecraft.initial_attitude_q_bi: {e}"))?,
         };
-        let geometry = sc.geometry.unwrap_or_else(|| Geometry::infante(0.007));
+        let geometry = sc
+            .geometry
+            .unwrap_or_else(|| Geometry::infante(crate::scenario_defaults::INFANTE_COM_OFFSET_X_M));
         Ok(PlantSetup {
             start,
             dt_s: self.simulation.dt_s,

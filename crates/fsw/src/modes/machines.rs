@@ -60,7 +60,7 @@ use adcs_environment::time::epoch_at;
 use adcs_environment::{EclipseParams, Epoch, SimTime, eclipse, parse_utc, sun_gci};
 use adcs_messages::{AttitudeBus, ModeState, SensorFrame};
 use nalgebra::Matrix3;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::{FswError, check_non_negative, check_positive};
 use crate::{finite, inertia_from_bus, vec3};
@@ -511,7 +511,7 @@ fn d_roll_deg() -> f64 {
 }
 
 /// One SAR pass the OBC asks for.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SarPass {
     /// `JD_mission` as a UTC epoch (ISO 8601): the time over the target.
@@ -521,7 +521,7 @@ pub struct SarPass {
 }
 
 /// `[modes]` of a scenario: the thresholds and timers of the eight machines.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MachinesConfig {
     /// a10 → a20 below this `H` \[N m s\] (default 0.05: below the 4-wheel pyramid's ≈ 0.1 N m s
