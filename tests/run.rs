@@ -220,8 +220,10 @@ fn report_writes_every_figure_and_an_html_page() {
             "{stem} missing from index.html"
         );
     }
+    // The summary is tables a person reads, not summary.json: the errors and the run's steps.
     assert!(
-        html.contains("pointing_error"),
+        html.contains("pointing (control) error") && html.contains("<td>steps</td>"),
         "summary metrics in the page"
     );
+    assert!(!html.contains("\"max_deg\""), "summary.json dumped into the page");
 }

@@ -14,6 +14,7 @@ mod montecarlo;
 mod orbit;
 mod replay;
 mod report;
+mod report_summary;
 mod run;
 mod scenario;
 mod sensor;

@@ -478,21 +478,11 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
 }
 
 fn html(summary: Option<&Value>, figures: &[(String, String)]) -> String {
-    let escape = |s: &str| {
-        s.replace('&', "&amp;")
-            .replace('<', "&lt;")
-            .replace('>', "&gt;")
-    };
-    let mut rows = String::new();
-    if let Some(Value::Object(map)) = summary {
-        for (k, v) in map {
-            rows.push_str(&format!(
-                "<tr><th>{}</th><td><code>{}</code></td></tr>\n",
-                escape(k),
-                escape(&v.to_string())
-            ));
-        }
-    }
+    let escape = super::report_summary::escape;
+    let body = summary.map_or_else(
+        || "<p>No summary.json next to the recording.</p>\n".to_string(),
+        super::report_summary::html,
+    );
     let mut imgs = String::new();
     for (file, caption) in figures {
         imgs.push_str(&format!(
@@ -503,8 +493,10 @@ fn html(summary: Option<&Value>, figures: &[(String, String)]) -> String {
     format!(
         "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>adcs run report</title>\
          <style>body{{font-family:sans-serif;max-width:1150px;margin:auto}}img{{max-width:100%}}\
-         th{{text-align:left;padding-right:1em}}</style></head><body>\n<h1>adcs run report</h1>\n\
-         <table>\n{rows}</table>\n{imgs}</body></html>\n"
+         table{{border-collapse:collapse;margin-bottom:1em}}td,th{{border:1px solid #ccc;\
+         padding:2px 8px;text-align:left}}.pass{{color:#060;font-weight:bold}}\
+         .fail{{color:#b00;font-weight:bold}}.verdict{{font-size:1.4em}}</style></head><body>\n\
+         <h1>adcs run report</h1>\n{body}<h2>Figures</h2>\n{imgs}</body></html>\n"
     )
 }
 
@@ -529,10 +521,18 @@ pub fn run(args: &ReportArgs) -> Result<(), Failure> {
     let index = out.join("index.html");
     std::fs::write(&index, html(summary.as_ref(), &figs))
         .map_err(|e| Failure::Run(format!("{}: {e}", index.display())))?;
+    // The recording may be decimated (long runs): the run's own step count is in summary.json.
+    let steps = summary
+        .as_ref()
+        .and_then(|s| s.get("steps"))
+        .and_then(Value::as_u64)
+        .map_or_else(
+            || format!("{} recorded samples", rec.t_s.len()),
+            |n| format!("{n} steps ({} recorded samples)", rec.t_s.len()),
+        );
     println!(
-        "{}: {} steps; wrote {} figures (PNG and SVG) and {}",
+        "{}: {steps}; wrote {} figures (PNG and SVG) and {}",
         mcap.display(),
-        rec.t_s.len(),
         figs.len(),
         index.display()
     );
