@@ -199,7 +199,10 @@ fn env_eval_without_a_magnetic_model_gives_the_sun_past_every_model() {
     assert!((norm - 1.0).abs() < 1e-6, "{sun:?}");
     // Early July: the Sun is north of the equator, near its +23.4° declination.
     assert!((sun[2].asin().to_degrees() - 23.1).abs() < 0.5, "{sun:?}");
-    let b = header.iter().position(|h| h == "b_north_nT").expect("column");
+    let b = header
+        .iter()
+        .position(|h| h == "b_north_nT")
+        .expect("column");
     assert_eq!(rows[0][b], "", "{}", describe(&args, &out));
     let args = ["env", "eval", "--input", &p, "--magnetic", "nothing"];
     let out = adcs(&args);
@@ -213,7 +216,10 @@ fn scenarios_are_listed_shown_and_found_by_name() {
     assert_eq!(out.status.code(), Some(0), "{}", describe(&args, &out));
     let list = String::from_utf8_lossy(&out.stdout).to_string();
     assert!(list.lines().any(|l| l.starts_with("roll30 ")), "{list}");
-    assert!(list.lines().any(|l| l.starts_with("infante_mission ")), "{list}");
+    assert!(
+        list.lines().any(|l| l.starts_with("infante_mission ")),
+        "{list}"
+    );
 
     let args = ["scenario", "show", "roll30"];
     let out = adcs(&args);
@@ -222,7 +228,10 @@ fn scenarios_are_listed_shown_and_found_by_name() {
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/roll30.toml"),
     )
     .expect("roll30.toml");
-    assert_eq!(String::from_utf8_lossy(&out.stdout).trim_end(), on_disk.trim_end());
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout).trim_end(),
+        on_disk.trim_end()
+    );
 
     let args = ["scenario", "check", "roll30"];
     let out = adcs(&args);
@@ -276,7 +285,10 @@ fn one_overridden_sensor_field_keeps_the_other_defaults() {
     let out = adcs(&args);
     assert_eq!(out.status.code(), Some(2), "{}", describe(&args, &out));
     let err = String::from_utf8_lossy(&out.stderr).to_string();
-    assert!(err.contains("arw_rad_per_sqrt") && err.contains("line"), "{err}");
+    assert!(
+        err.contains("arw_rad_per_sqrt") && err.contains("line"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -225,5 +225,8 @@ fn report_writes_every_figure_and_an_html_page() {
         html.contains("pointing (control) error") && html.contains("<td>steps</td>"),
         "summary metrics in the page"
     );
-    assert!(!html.contains("\"max_deg\""), "summary.json dumped into the page");
+    assert!(
+        !html.contains("\"max_deg\""),
+        "summary.json dumped into the page"
+    );
 }

@@ -7,7 +7,7 @@ use super::{Failure, plot_failure};
 use adcs_attitude::{from_thesis, rotation_angle};
 use adcs_environment::{Epoch, frames, gmst_rad};
 use adcs_plot::{
-    Axis, Figure, LegendPos, LineStyle, Marker, Panel, Rgb, Series, Shade, to_png, to_svg,
+    Axis, Figure, LegendPos, LineStyle, Marker, Panel, RefLine, Rgb, Series, Shade, to_png, to_svg,
 };
 use adcs_runtime::summary::euler123_in_lvlh_rad;
 use clap::Args;
@@ -204,6 +204,18 @@ fn decimate(v: &[f64]) -> Vec<f64> {
     v.iter().step_by(n).copied().collect()
 }
 
+/// Runs longer than this are plotted against hours.
+const HOURS_ABOVE_S: f64 = 3.0 * 3600.0;
+
+/// Seconds per unit of the time axis: 3600 for long runs, else 1.
+fn time_unit_s(t_s: &[f64]) -> f64 {
+    if t_s.last().is_some_and(|&end| end > HOURS_ABOVE_S) {
+        3600.0
+    } else {
+        1.0
+    }
+}
+
 fn series(name: &str, t: &[f64], y: &[f64]) -> Result<Series, Failure> {
     Series::new(name, decimate(t), decimate(y)).map_err(plot_failure)
 }
@@ -228,13 +240,25 @@ fn bands(t: &[f64], flag: impl Fn(usize) -> bool) -> Vec<(f64, f64)> {
     out
 }
 
-fn mode_name(code: u32) -> &'static str {
-    match code {
-        0 => "standby",
-        10 => "detumble",
-        20 => "pointing",
-        _ => "other",
-    }
+/// The state of the main attitude machine as figs 69–70 label it (parent a0…a4, child x:
+/// 0 regulation off, 1 on, 2 no power).
+fn mode_name(code: u32) -> String {
+    let parent = match code / 10 {
+        0 => "stand-by",
+        1 => "detumbling",
+        2 => "regulation possible",
+        3 => "deploying",
+        4 => "ready",
+        _ => return format!("a{code}"),
+    };
+    let child = match (code / 10, code % 10) {
+        (0 | 1, _) => "",
+        (_, 0) => ", regulation off",
+        (_, 1) => ", regulation on",
+        (_, 2) => ", no power",
+        _ => ", ?",
+    };
+    format!("a{code} {parent}{child}")
 }
 
 fn save(figure: &Figure, dir: &Path, stem: &str) -> Result<String, Failure> {
@@ -248,9 +272,13 @@ fn save(figure: &Figure, dir: &Path, stem: &str) -> Result<String, Failure> {
 }
 
 fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
-    let t = &rec.t_s;
+    // Time in the axis unit (hours for long runs) for every time plot.
+    let unit_s = time_unit_s(&rec.t_s);
+    let scaled: Vec<f64> = rec.t_s.iter().map(|t| t / unit_s).collect();
+    let t = &scaled;
     let mut out = Vec::new();
-    let x = || Axis::linear("t [s]");
+    let x_label = if unit_s > 1.0 { "t [h]" } else { "t [s]" };
+    let x = || Axis::linear(x_label);
 
     // Euler angles in LVLH with mode bands (figs 80–81).
     let mut euler = Panel::new(x(), Axis::linear("attitude in LVLH, 1-2-3 Euler [°]"));
@@ -260,15 +288,18 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
     let mut modes: Vec<u32> = rec.main_mode.clone();
     modes.sort_unstable();
     modes.dedup();
+    let span = t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
     for (k, m) in modes.iter().enumerate() {
         let colour = [Rgb::SKY_BLUE, Rgb::ORANGE, Rgb::GREEN, Rgb::PURPLE][k % 4];
+        // One label per state, on its first band wide enough to hold it (no overprinting).
+        let mut labelled = false;
         for (a, b) in bands(t, |i| rec.main_mode[i] == *m) {
-            euler = euler.shade(
-                Shade::new(a, b)
-                    .map_err(plot_failure)?
-                    .label(mode_name(*m))
-                    .color(colour),
-            );
+            let mut shade = Shade::new(a, b).map_err(plot_failure)?.color(colour);
+            if !labelled && b - a > 0.08 * span {
+                shade = shade.label(&mode_name(*m));
+                labelled = true;
+            }
+            euler = euler.shade(shade);
         }
     }
     let fig = Figure::new(1100, 500, "Attitude in LVLH with modes")
@@ -287,6 +318,21 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
             t,
             &rec.estimation_deg,
         )?);
+    // Thesis §3's requirements (3σ): knowledge 0.25° and control 0.75° in SAR, control 5° in
+    // stand-by.
+    let mut errors = errors;
+    for (deg, label, colour) in [
+        (0.25, "knowledge req. 0.25° (SAR)", Rgb::GREEN),
+        (0.75, "control req. 0.75° (SAR)", Rgb::ORANGE),
+        (5.0, "control req. 5° (stand-by)", Rgb::PURPLE),
+    ] {
+        errors = errors.ref_line(
+            RefLine::horizontal(deg)
+                .map_err(plot_failure)?
+                .label(label)
+                .color(colour),
+        );
+    }
     let eps = Panel::new(x(), Axis::log10("ε = 1000·trace(P)"))
         .series(series("ε", t, &rec.epsilon)?)
         .legend(LegendPos::None);
@@ -369,11 +415,13 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
     // Wheel momentum in wheel space (fig. 86).
     let mut wheels = Panel::new(x(), Axis::linear("wheel momentum [N m s]"));
     for (id, (wt, h)) in &rec.wheel_momentum {
-        wheels = wheels.series(series(&format!("wheel {id}"), wt, h)?);
+        let wt: Vec<f64> = wt.iter().map(|t| t / unit_s).collect();
+        wheels = wheels.series(series(&format!("wheel {id}"), &wt, h)?);
     }
     let mut body = Panel::new(x(), Axis::linear("wheel momentum in body axes [N m s]"));
     for (i, name) in ["x", "y", "z"].iter().enumerate() {
-        body = body.series(series(name, &rec.wheel_body.0, &rec.wheel_body.1[i])?);
+        let bt: Vec<f64> = rec.wheel_body.0.iter().map(|t| t / unit_s).collect();
+        body = body.series(series(name, &bt, &rec.wheel_body.1[i])?);
     }
     // A recording without wheels (or without their channels) still gets its figure.
     if rec.wheel_momentum.is_empty() {

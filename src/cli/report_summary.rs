@@ -97,7 +97,13 @@ pub fn html(summary: &Value) -> String {
                 let performed = s.get("performed").and_then(Value::as_bool) == Some(true);
                 let window = s.get("scan_s").and_then(Value::as_array).map(|w| {
                     let t = |i: usize| w.get(i).and_then(Value::as_f64).unwrap_or(f64::NAN);
-                    format!("{:.0} – {:.0} s ({:.2} – {:.2} h)", t(0), t(1), t(0) / 3600.0, t(1) / 3600.0)
+                    format!(
+                        "{:.0} – {:.0} s ({:.2} – {:.2} h)",
+                        t(0),
+                        t(1),
+                        t(0) / 3600.0,
+                        t(1) / 3600.0
+                    )
                 });
                 format!(
                     "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td>{}</tr>",
@@ -114,7 +120,9 @@ pub fn html(summary: &Value) -> String {
             })
             .collect();
         out.push_str(&table(
-            &format!("SAR scans (knowledge requirement {SAR_KNOWLEDGE_REQUIREMENT_DEG}°, thesis §3)"),
+            &format!(
+                "SAR scans (knowledge requirement {SAR_KNOWLEDGE_REQUIREMENT_DEG}°, thesis §3)"
+            ),
             &[
                 "pass over target (UTC)",
                 "performed",
@@ -145,7 +153,12 @@ pub fn html(summary: &Value) -> String {
             .collect();
         out.push_str(&table(
             "Failures and their transients",
-            &["time", "what", "pointing error before [°]", "largest pointing error after [°]"],
+            &[
+                "time",
+                "what",
+                "pointing error before [°]",
+                "largest pointing error after [°]",
+            ],
             &rows,
         ));
     }
@@ -157,14 +170,30 @@ pub fn html(summary: &Value) -> String {
             ("outer magnetometer deployed", "outer_mag_deployed_t_s"),
             ("ready for the mission (a4x)", "ready_t_s"),
         ] {
-            rows.push(format!("<tr><td>{label}</td><td>{}</td></tr>", hms(num(m.get(key)))));
+            rows.push(format!(
+                "<tr><td>{label}</td><td>{}</td></tr>",
+                hms(num(m.get(key)))
+            ));
         }
-        out.push_str(&table("Detumbling and deployment", &["event", "time"], &rows));
+        out.push_str(&table(
+            "Detumbling and deployment",
+            &["event", "time"],
+            &rows,
+        ));
         let mut rows = Vec::new();
         let pct = |v: Option<f64>| v.map_or("—".into(), |x| format!("{:.1} %", 100.0 * x));
-        rows.push(format!("<tr><td>lowest level</td><td>{}</td></tr>", pct(num(m.get("min_battery_level")))));
-        rows.push(format!("<tr><td>level at the end</td><td>{}</td></tr>", pct(num(m.get("final_battery_level")))));
-        rows.push(format!("<tr><td>time with regulation on</td><td>{}</td></tr>", pct(num(m.get("regulation_fraction")))));
+        rows.push(format!(
+            "<tr><td>lowest level</td><td>{}</td></tr>",
+            pct(num(m.get("min_battery_level")))
+        ));
+        rows.push(format!(
+            "<tr><td>level at the end</td><td>{}</td></tr>",
+            pct(num(m.get("final_battery_level")))
+        ));
+        rows.push(format!(
+            "<tr><td>time with regulation on</td><td>{}</td></tr>",
+            pct(num(m.get("regulation_fraction")))
+        ));
         if let Some(lows) = m.get("low_power").and_then(Value::as_array) {
             for l in lows {
                 rows.push(format!(
@@ -179,7 +208,10 @@ pub fn html(summary: &Value) -> String {
     }
     // Pointing and knowledge over the run.
     let mut rows = Vec::new();
-    for (label, key) in [("pointing (control) error", "pointing_error"), ("estimation (knowledge) error", "estimation_error")] {
+    for (label, key) in [
+        ("pointing (control) error", "pointing_error"),
+        ("estimation (knowledge) error", "estimation_error"),
+    ] {
         if let Some(e) = summary.get(key).filter(|v| v.is_object()) {
             rows.push(format!(
                 "<tr><td>{label}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
@@ -197,9 +229,20 @@ pub fn html(summary: &Value) -> String {
     ));
     // The run.
     let mut rows = Vec::new();
-    let text = |k: &str| summary.get(k).map_or("—".into(), |v| escape(&v.to_string().trim_matches('"').to_string()));
-    rows.push(format!("<tr><td>scenario</td><td>{}</td></tr>", text("scenario")));
-    rows.push(format!("<tr><td>transport, seed</td><td>{}, {}</td></tr>", text("transport"), text("seed")));
+    let text = |k: &str| {
+        summary.get(k).map_or("—".into(), |v| {
+            escape(&v.to_string().trim_matches('"').to_string())
+        })
+    };
+    rows.push(format!(
+        "<tr><td>scenario</td><td>{}</td></tr>",
+        text("scenario")
+    ));
+    rows.push(format!(
+        "<tr><td>transport, seed</td><td>{}, {}</td></tr>",
+        text("transport"),
+        text("seed")
+    ));
     rows.push(format!(
         "<tr><td>steps</td><td>{} ({} simulated, completed: {})</td></tr>",
         text("steps"),
@@ -237,7 +280,11 @@ pub fn html(summary: &Value) -> String {
             transitions.len()
         ));
     }
-    if let Some(mt) = summary.get("mode_transitions").and_then(Value::as_array).filter(|a| !a.is_empty()) {
+    if let Some(mt) = summary
+        .get("mode_transitions")
+        .and_then(Value::as_array)
+        .filter(|a| !a.is_empty())
+    {
         let rows: String = mt
             .iter()
             .filter_map(Value::as_array)

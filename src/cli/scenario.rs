@@ -8,26 +8,83 @@ use std::path::{Path, PathBuf};
 
 /// Every scenario of `scenarios/`, embedded by name (a test keeps the list equal to the folder).
 pub const EMBEDDED: &[(&str, &str)] = &[
-    ("bench_rw_pd", include_str!("../../scenarios/bench_rw_pd.toml")),
-    ("cruise_sun_mag", include_str!("../../scenarios/cruise_sun_mag.toml")),
-    ("detumble_table8", include_str!("../../scenarios/detumble_table8.toml")),
-    ("fig62_double4_dot", include_str!("../../scenarios/fig62_double4_dot.toml")),
-    ("fig62_pyramid4_blind", include_str!("../../scenarios/fig62_pyramid4_blind.toml")),
-    ("fig62_pyramid4_dot", include_str!("../../scenarios/fig62_pyramid4_dot.toml")),
-    ("fig62_pyramid4_pinv", include_str!("../../scenarios/fig62_pyramid4_pinv.toml")),
-    ("fig62_pyramid4_registry", include_str!("../../scenarios/fig62_pyramid4_registry.toml")),
-    ("fig62_pyramid6_dot", include_str!("../../scenarios/fig62_pyramid6_dot.toml")),
-    ("gains_switch", include_str!("../../scenarios/gains_switch.toml")),
-    ("infante_mission", include_str!("../../scenarios/infante_mission.toml")),
-    ("mc_pointing60", include_str!("../../scenarios/mc_pointing60.toml")),
-    ("roll2_zeta05_dot", include_str!("../../scenarios/roll2_zeta05_dot.toml")),
-    ("roll2_zeta05_pinv", include_str!("../../scenarios/roll2_zeta05_pinv.toml")),
+    (
+        "bench_rw_pd",
+        include_str!("../../scenarios/bench_rw_pd.toml"),
+    ),
+    (
+        "cruise_sun_mag",
+        include_str!("../../scenarios/cruise_sun_mag.toml"),
+    ),
+    (
+        "detumble_table8",
+        include_str!("../../scenarios/detumble_table8.toml"),
+    ),
+    (
+        "fig62_double4_dot",
+        include_str!("../../scenarios/fig62_double4_dot.toml"),
+    ),
+    (
+        "fig62_pyramid4_blind",
+        include_str!("../../scenarios/fig62_pyramid4_blind.toml"),
+    ),
+    (
+        "fig62_pyramid4_dot",
+        include_str!("../../scenarios/fig62_pyramid4_dot.toml"),
+    ),
+    (
+        "fig62_pyramid4_pinv",
+        include_str!("../../scenarios/fig62_pyramid4_pinv.toml"),
+    ),
+    (
+        "fig62_pyramid4_registry",
+        include_str!("../../scenarios/fig62_pyramid4_registry.toml"),
+    ),
+    (
+        "fig62_pyramid6_dot",
+        include_str!("../../scenarios/fig62_pyramid6_dot.toml"),
+    ),
+    (
+        "gains_switch",
+        include_str!("../../scenarios/gains_switch.toml"),
+    ),
+    (
+        "infante_mission",
+        include_str!("../../scenarios/infante_mission.toml"),
+    ),
+    (
+        "mc_pointing60",
+        include_str!("../../scenarios/mc_pointing60.toml"),
+    ),
+    (
+        "roll2_zeta05_dot",
+        include_str!("../../scenarios/roll2_zeta05_dot.toml"),
+    ),
+    (
+        "roll2_zeta05_pinv",
+        include_str!("../../scenarios/roll2_zeta05_pinv.toml"),
+    ),
     ("roll30", include_str!("../../scenarios/roll30.toml")),
-    ("steady_lvlh_st", include_str!("../../scenarios/steady_lvlh_st.toml")),
-    ("steady_roll30_st", include_str!("../../scenarios/steady_roll30_st.toml")),
-    ("step60_zeta10", include_str!("../../scenarios/step60_zeta10.toml")),
-    ("step60_zeta15", include_str!("../../scenarios/step60_zeta15.toml")),
-    ("wheel_swap", include_str!("../../scenarios/wheel_swap.toml")),
+    (
+        "steady_lvlh_st",
+        include_str!("../../scenarios/steady_lvlh_st.toml"),
+    ),
+    (
+        "steady_roll30_st",
+        include_str!("../../scenarios/steady_roll30_st.toml"),
+    ),
+    (
+        "step60_zeta10",
+        include_str!("../../scenarios/step60_zeta10.toml"),
+    ),
+    (
+        "step60_zeta15",
+        include_str!("../../scenarios/step60_zeta15.toml"),
+    ),
+    (
+        "wheel_swap",
+        include_str!("../../scenarios/wheel_swap.toml"),
+    ),
 ];
 
 #[derive(Debug, Subcommand)]
@@ -87,7 +144,10 @@ pub fn read(arg: &Path) -> Result<(String, String), Failure> {
             return read_file(&in_folder);
         }
         if let Some(text) = embedded(stem) {
-            return Ok((format!("scenarios/{stem}.toml (embedded)"), text.to_string()));
+            return Ok((
+                format!("scenarios/{stem}.toml (embedded)"),
+                text.to_string(),
+            ));
         }
     }
     Err(Failure::Input(format!(
@@ -206,7 +266,10 @@ mod tests {
         assert!(name.contains("roll30.toml"), "{name}");
         assert!(text.contains("[simulation]"));
         let e = read(Path::new("no_such_scenario")).unwrap_err().to_string();
-        assert!(e.contains("no_such_scenario") && e.contains("roll30"), "{e}");
+        assert!(
+            e.contains("no_such_scenario") && e.contains("roll30"),
+            "{e}"
+        );
         assert!(read(Path::new("nowhere/roll30")).is_err());
     }
 
