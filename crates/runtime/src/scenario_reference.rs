@@ -53,6 +53,20 @@ pub fn reference_docs() -> Result<Vec<toml::Table>, String> {
 /// Tables whose key `tag` picks a variant: their leaves are written `table:variant.key`.
 const TAGGED: &[(&str, &str)] = &[("orbit", "kind"), ("timeline", "event")];
 
+/// The sections in the order a scenario file usually has them.
+const SECTION_ORDER: &[&str] = &[
+    "simulation",
+    "orbit",
+    "spacecraft",
+    "environment",
+    "devices",
+    "control",
+    "power",
+    "modes",
+    "recording",
+    "timeline",
+];
+
 /// Tables documented elsewhere and not walked.
 const OPAQUE: &[(&str, &str)] = &[("montecarlo", "docs/montecarlo.md")];
 
@@ -284,10 +298,18 @@ fn heading(path: &str) -> String {
 /// A reference scenario that does not parse, or a field without an entry in [`FIELDS`].
 pub fn markdown() -> Result<String, String> {
     let docs = reference_docs()?;
-    let mut rows: BTreeMap<String, (usize, toml::Value)> = BTreeMap::new();
+    // Rows by (section in file order, table, key): each table's fields together.
+    let mut rows: BTreeMap<(usize, String, String), (String, usize, toml::Value)> = BTreeMap::new();
     for (i, d) in docs.iter().enumerate() {
         for (path, v) in leaves(d) {
-            rows.entry(path).or_insert((i, v));
+            let (table, key) = path.rsplit_once('.').unwrap_or(("", path.as_str()));
+            let top = table.split(['.', ':', '[']).next().unwrap_or("");
+            let rank = SECTION_ORDER
+                .iter()
+                .position(|s| *s == top)
+                .unwrap_or(SECTION_ORDER.len());
+            rows.entry((rank, table.to_string(), key.to_string()))
+                .or_insert((path.clone(), i, v));
         }
     }
     let by_path: BTreeMap<&str, &FieldDoc> = FIELDS.iter().map(|f| (f.path, f)).collect();
@@ -309,7 +331,7 @@ pub fn markdown() -> Result<String, String> {
         out.push_str(&format!("\n`[{table}]` is described in `{doc}`.\n"));
     }
     let mut current = String::new();
-    for (path, (doc_index, example)) in &rows {
+    for (path, doc_index, example) in rows.values() {
         let field = by_path
             .get(path.as_str())
             .ok_or_else(|| format!("{path}: no entry in scenario_reference::FIELDS"))?;
@@ -727,7 +749,7 @@ pub const FIELDS: &[FieldDoc] = &[
         path: "devices.wheels[].distribution",
         unit: "-",
         range: "",
-        source: "eq. 132, eq. 101–102, eq. 132, eq. 101–102, §13.2",
+        source: "eq. 132, eq. 101–102, §13.2",
         doc: "How this wheel's node shares the control torque: `dot` (default, eq. 132), `pseudo_inverse` (its row of the central eq. 101–102 for the scenario's initial wheels), `registry` (minimum-norm row from the wheels present) or `blind` (adaptive row).",
     },
     FieldDoc {
@@ -1672,8 +1694,13 @@ mod tests {
     #[test]
     fn the_committed_reference_is_up_to_date() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/scenarios.md");
-        let committed = std::fs::read_to_string(path).unwrap_or_default();
         let generated = markdown().unwrap();
+        // `ADCS_WRITE_REFERENCE=1 cargo test -p adcs-runtime committed_reference` rewrites it
+        // (the same text as `adcs scenario reference`).
+        if std::env::var_os("ADCS_WRITE_REFERENCE").is_some() {
+            std::fs::write(path, format!("{}\n", generated.trim_end())).unwrap();
+        }
+        let committed = std::fs::read_to_string(path).unwrap_or_default();
         assert!(
             committed.trim_end() == generated.trim_end(),
             "docs/scenarios.md is stale: run `adcs scenario reference > docs/scenarios.md`"
