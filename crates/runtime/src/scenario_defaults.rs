@@ -101,3 +101,76 @@ impl crate::scenario::Scenario {
         s
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::scenario::{ROLL30_SCENARIO, Scenario};
+    use adcs_sensors::gyro::GyroParams;
+
+    #[test]
+    fn one_key_of_a_sensor_table_keeps_the_datasheet_values_of_the_others() {
+        let text = format!(
+            "{ROLL30_SCENARIO}\n[devices.sensors.gyro_precise]\narw_rad_per_sqrt_s = 1e-6\n"
+        );
+        let s = Scenario::parse("s.toml", &text).unwrap();
+        let g = s.plant_setup().unwrap().sensors.gyro_precise.unwrap();
+        let stim210 = GyroParams::stim210();
+        assert_eq!(g.arw_rad_per_sqrt_s, 1e-6);
+        assert_eq!(
+            GyroParams {
+                arw_rad_per_sqrt_s: stim210.arw_rad_per_sqrt_s,
+                ..g
+            },
+            stim210
+        );
+    }
+
+    #[test]
+    fn a_misspelt_key_in_a_merged_table_is_refused_with_its_line() {
+        let text = format!("{ROLL30_SCENARIO}\n[devices.sensors.gyro_precise]\narw = 1e-6\n");
+        let e = Scenario::parse("s.toml", &text).unwrap_err().to_string();
+        let table_line = text.lines().position(|l| l == "arw = 1e-6").unwrap();
+        assert!(e.contains("unknown field `arw`"), "{e}");
+        assert!(
+            e.starts_with(&format!("s.toml: line {table_line}"))
+                || e.starts_with(&format!("s.toml: line {}", table_line + 1)),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn partial_wheel_geometry_and_space_weather_tables_merge() {
+        let text = ROLL30_SCENARIO.replacen(
+            "[[devices.wheels]]\n",
+            "[[devices.wheels]]\nparams = { voltage_limit_v = 5.0 }\n",
+            1,
+        );
+        let text = format!(
+            "{text}\n[spacecraft.geometry.wings]\nsegments = 3\n[environment.space_weather]\nap = 15.0\n"
+        );
+        let s = Scenario::parse("s.toml", &text).unwrap_or_else(|e| panic!("{e}"));
+        let setup = s.plant_setup().unwrap();
+        let ec20 = adcs_actuators::wheel::WheelParams::tekever_ec20();
+        assert_eq!(setup.wheels[0].params.voltage_limit_v, 5.0);
+        assert_eq!(setup.wheels[0].params.resistance_ohm, ec20.resistance_ohm);
+        assert_eq!(setup.wheels[1].params, ec20);
+        let infante = adcs_disturbances::Geometry::infante(super::INFANTE_COM_OFFSET_X_M);
+        assert_eq!(setup.geometry.wings.segments, 3);
+        assert_eq!(setup.geometry.body, infante.body);
+        assert_eq!(setup.space_weather.ap, 15.0);
+        assert_eq!(setup.space_weather.f107_sfu, 150.0);
+    }
+
+    #[test]
+    fn a_complete_table_reads_as_before() {
+        // detumble_table8 gives every key of the coarse gyro: the merge changes nothing.
+        let text = include_str!("../../../scenarios/detumble_table8.toml");
+        let s = Scenario::parse("d.toml", text).unwrap();
+        let table: toml::Table = toml::from_str(text).unwrap();
+        let given: GyroParams = table["devices"]["sensors"]["gyro_coarse"]
+            .clone()
+            .try_into()
+            .unwrap();
+        assert_eq!(s.devices.sensors.gyro_coarse, Some(given));
+    }
+}
