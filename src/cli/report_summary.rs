@@ -230,9 +230,9 @@ pub fn html(summary: &Value) -> String {
     // The run.
     let mut rows = Vec::new();
     let text = |k: &str| {
-        summary.get(k).map_or("—".into(), |v| {
-            escape(&v.to_string().trim_matches('"').to_string())
-        })
+        summary
+            .get(k)
+            .map_or("—".into(), |v| escape(v.to_string().trim_matches('"')))
     };
     rows.push(format!(
         "<tr><td>scenario</td><td>{}</td></tr>",

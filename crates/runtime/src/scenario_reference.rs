@@ -123,9 +123,13 @@ fn resolved_doc(name: &str, text: &str) -> Result<toml::Table, String> {
     toml::Table::try_from(s.resolved()).map_err(|e| format!("{name}: serialising: {e}"))
 }
 
+/// One key of a path and, for an array or tagged table, which element: `Some(None)` the first,
+/// `Some(Some((tag, variant)))` the first with that tag.
+type Segment = (String, Option<Option<(String, String)>>);
+
 /// A path's segments: `(key, element)` where `element` picks the array element (`[]`: the
 /// first; `:variant`: the first with that tag).
-fn segments(path: &str) -> Vec<(String, Option<Option<(String, String)>>)> {
+fn segments(path: &str) -> Vec<Segment> {
     let mut segs = Vec::new();
     for part in path.split('.') {
         if let Some(key) = part.strip_suffix("[]") {
