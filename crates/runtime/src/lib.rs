@@ -11,6 +11,8 @@ pub mod replay;
 pub mod requirements;
 pub mod roles;
 pub mod scenario;
+pub mod scenario_defaults;
+pub mod scenario_reference;
 pub mod summary;
 pub mod validate;
 pub mod views;
