@@ -7,6 +7,7 @@
 
 mod analyze;
 mod bench;
+mod bus;
 mod distortion;
 mod env;
 mod export;
@@ -104,6 +105,9 @@ enum Command {
     MonteCarlo(montecarlo::MonteCarloCommand),
     /// List the running `--transport ipc` runs and their nodes (dead runs are cleaned up).
     Ps,
+    /// The attitude bus for nodes written in other languages (`schema --python`).
+    #[command(subcommand)]
+    Bus(bus::BusCommand),
     /// Hot-plug wheels into a running `--transport ipc` run.
     #[command(subcommand)]
     Wheel(run::control::WheelCommand),
@@ -127,6 +131,7 @@ pub fn main() -> ExitCode {
         Command::Analyze(cmd) => analyze::run(&cmd),
         Command::Study(cmd) => study::run(&cmd),
         Command::MonteCarlo(cmd) => montecarlo::run(&cmd),
+        Command::Bus(cmd) => bus::run(&cmd),
         Command::Ps => run::control::ps(),
         Command::Wheel(cmd) => run::control::wheel(&cmd),
     };

@@ -40,6 +40,43 @@ pub struct RunArgs {
     /// How the nodes talk: direct calls in this process, or one process per node over iceoryx2.
     #[arg(long, value_enum, default_value = "inproc")]
     transport: Transport,
+    /// With `--transport ipc`: start `CMD` instead of `adcs-wheel` for wheel `NAME` (repeatable).
+    /// `CMD` runs through `sh -c`, with the arguments the launcher gives `adcs-wheel` appended
+    /// (`--run R --scenario S [--seed N] --wheel NAME`), and `ADCS_BIN_DIR` set to the directory
+    /// of this executable. See docs/bus-protocol.md.
+    #[arg(long = "wheel-exec", value_name = "NAME=CMD")]
+    wheel_exec: Vec<String>,
+}
+
+/// The `--wheel-exec NAME=CMD` pairs, checked against the scenario's wheels.
+fn wheel_execs(
+    args: &RunArgs,
+    scenario: &Scenario,
+) -> Result<std::collections::BTreeMap<String, String>, Failure> {
+    let mut out = std::collections::BTreeMap::new();
+    if !args.wheel_exec.is_empty() && !matches!(args.transport, Transport::Ipc) {
+        return Err(Failure::Input(
+            "--wheel-exec: only with --transport ipc (a wheel process replaces adcs-wheel)".into(),
+        ));
+    }
+    for pair in &args.wheel_exec {
+        let Some((name, cmd)) = pair.split_once('=').filter(|(n, c)| !n.is_empty() && !c.trim().is_empty()) else {
+            return Err(Failure::Input(format!(
+                "--wheel-exec {pair:?}: expected NAME=CMD (a wheel name and a command)"
+            )));
+        };
+        if adcs_runtime::roles::wheel_spec(scenario, name).is_none() {
+            return Err(Failure::Input(format!(
+                "--wheel-exec {pair:?}: the scenario has no wheel named {name:?} (devices.wheels or an add_wheel event)"
+            )));
+        }
+        if out.insert(name.to_string(), cmd.to_string()).is_some() {
+            return Err(Failure::Input(format!(
+                "--wheel-exec: wheel {name:?} is given twice"
+            )));
+        }
+    }
+    Ok(out)
 }
 
 #[derive(Debug, Subcommand)]
@@ -265,6 +302,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     let out = args.out.clone().unwrap_or_else(|| {
         PathBuf::from("runs").join(format!("{stem}-seed{}", scenario.simulation.seed))
     });
+    let wheel_exec = wheel_execs(args, &scenario)?;
     std::fs::create_dir_all(&out).map_err(|e| Failure::Run(format!("{}: {e}", out.display())))?;
 
     let outcome = match args.transport {
@@ -276,6 +314,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             seed: args.seed,
             out: &out,
             speed,
+            wheel_exec,
         })
         .map(|o| Outcome {
             metrics: o.metrics,
@@ -427,6 +466,8 @@ mod ipc {
         pub seed: Option<u64>,
         pub out: &'a Path,
         pub speed: Option<f64>,
+        /// `--wheel-exec`: wheel name → command replacing `adcs-wheel`.
+        pub wheel_exec: std::collections::BTreeMap<String, String>,
     }
 
     /// The launcher's result.
@@ -496,19 +537,46 @@ mod ipc {
         failures: Vec<(u8, String)>,
         /// Wheel nodes that died or failed while the run went on without them.
         wheel_losses: Vec<String>,
+        /// Wheel name → command started instead of `adcs-wheel` (`--wheel-exec`, `--exec`).
+        wheel_exec: std::collections::BTreeMap<String, String>,
     }
 
     impl Children {
+        /// The process of `program`; a wheel with a `--wheel-exec` command runs that command
+        /// instead, as `sh -c 'CMD "$@"' sh ARGS…` (the arguments appended, unquoted by the shell).
+        fn command_for(&self, program: &str, extra: &[String]) -> (Command, String) {
+            let exec = (program == "adcs-wheel")
+                .then(|| extra.iter().position(|a| a == "--wheel"))
+                .flatten()
+                .and_then(|i| extra.get(i + 1))
+                .and_then(|name| self.wheel_exec.get(name));
+            match exec {
+                Some(cmd) => {
+                    let mut c = Command::new("sh");
+                    c.arg("-c")
+                        .arg(format!("{cmd} \"$@\""))
+                        .arg("sh")
+                        .env("ADCS_BIN_DIR", &self.dir);
+                    (c, format!("sh -c {cmd:?}"))
+                }
+                None => {
+                    let path = self.dir.join(program);
+                    let shown = path.display().to_string();
+                    (Command::new(path), shown)
+                }
+            }
+        }
+
         fn spawn(&mut self, program: &str, label: &str, extra: &[String]) -> Result<(), String> {
-            let path = self.dir.join(program);
-            let child = Command::new(&path)
+            let (mut command, shown) = self.command_for(program, extra);
+            let child = command
                 .args(&self.common_args)
                 .args(extra)
                 .stdin(Stdio::null())
                 .stdout(Stdio::null())
                 .stderr(Stdio::inherit())
                 .spawn()
-                .map_err(|e| format!("starting {}: {e}", path.display()))?;
+                .map_err(|e| format!("starting {shown}: {e}"))?;
             self.nodes.push(Node {
                 label: label.to_string(),
                 wheel: program == "adcs-wheel",
@@ -703,6 +771,7 @@ mod ipc {
             nodes: Vec::new(),
             failures: Vec::new(),
             wheel_losses: Vec::new(),
+            wheel_exec: l.wheel_exec.clone(),
         };
         let start = Instant::now();
         let error = follow(
@@ -822,6 +891,12 @@ mod ipc {
                     return (false, e);
                 }
                 let axis_text = format!("{},{},{}", axis[0], axis[1], axis[2]);
+                if req["external"].as_bool() == Some(true) {
+                    return register_external(wheels, id, &name, &axis_text, run_id);
+                }
+                if let Some(cmd) = req["exec"].as_str() {
+                    children.wheel_exec.insert(name.clone(), cmd.to_string());
+                }
                 let label = common::wheel_node_name(&name);
                 let extra = [
                     "--wheel".to_string(),
@@ -880,6 +955,29 @@ mod ipc {
             }
             other => (false, format!("unknown request {other:?}")),
         }
+    }
+
+    /// `adcs wheel add --external`: the launcher accepts the join of a wheel process it does not
+    /// start (started by hand, e.g. in a debugger); it neither supervises nor reaps it.
+    fn register_external(
+        wheels: &mut Wheels,
+        id: u32,
+        name: &str,
+        axis_text: &str,
+        run_id: &str,
+    ) -> (bool, String) {
+        wheels
+            .by_id
+            .insert(id, (name.to_string(), WheelState::Starting));
+        (
+            true,
+            format!(
+                "wheel {name} (id {id}, axis {axis_text}) registered in run {run_id}: start its \
+                 node with `--run {run_id} --scenario <the run's scenario> --wheel {name} --axis \
+                 {axis_text} --id {id}`; it joins at the first step boundary after it announces \
+                 itself"
+            ),
+        )
     }
 
     /// Starts the nodes and follows the run step by step on the membership list, answering the
@@ -1239,6 +1337,14 @@ pub mod control {
             /// Wheel id (default: one more than the largest of the run); must be new in the run.
             #[arg(long)]
             id: Option<u32>,
+            /// Start `CMD` (through `sh -c`, the `adcs-wheel` arguments appended) instead of
+            /// `adcs-wheel`, e.g. a Python wheel node.
+            #[arg(long, value_name = "CMD", conflicts_with = "external")]
+            exec: Option<String>,
+            /// Start nothing: register a wheel whose process you start yourself (the launcher
+            /// then accepts its join; the reply prints the arguments to give it).
+            #[arg(long)]
+            external: bool,
         },
         /// Take a wheel's node off the bus at the next step boundary. As the scenario's
         /// `remove_wheel`: the rotor stays mounted, unpowered, and spins down by friction.
@@ -1259,12 +1365,17 @@ pub mod control {
                 axis,
                 name,
                 id,
+                exec,
+                external,
             } => {
                 let axis = adcs_node_wheel::parse_axis(axis)
                     .map_err(|e| Failure::Input(format!("--axis {e}")))?;
                 (
                     run,
-                    serde_json::json!({ "op": "add", "axis": axis, "name": name, "id": id }),
+                    serde_json::json!({
+                        "op": "add", "axis": axis, "name": name, "id": id,
+                        "exec": exec, "external": external,
+                    }),
                 )
             }
             WheelCommand::Remove { run, name } => {

@@ -119,7 +119,11 @@ pub const SEND_RETRY_TIMEOUT: Duration = Duration::from_secs(2);
 
 /// Largest event id used on the companion event services. Ids are wake-ups only; the step number
 /// modulo this bound is sent to ease debugging.
-const EVENT_ID_MAX: usize = 255;
+pub const EVENT_ID_MAX: usize = 255;
+
+/// Samples a subscriber may hold borrowed at once (every service; a reader copies a sample out
+/// and releases it before the next one).
+pub const SUBSCRIBER_MAX_BORROWED_SAMPLES: usize = 1;
 
 /// Default root directory of per-run iceoryx2 state (static service and node files).
 pub const DEFAULT_ROOT_DIR: &str = "/tmp/adcs-iox2";
@@ -715,7 +719,7 @@ impl BusNode {
             .max_nodes(l.max_nodes)
             .history_size(l.history_size)
             .subscriber_max_buffer_size(l.subscriber_buffer_size)
-            .subscriber_max_borrowed_samples(1)
+            .subscriber_max_borrowed_samples(SUBSCRIBER_MAX_BORROWED_SAMPLES)
             .enable_safe_overflow(false)
             .open_or_create_with_attributes(&verifier);
         match result {

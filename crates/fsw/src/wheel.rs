@@ -630,15 +630,9 @@ impl WheelNode {
 
     /// Eq. 146 from the bus: `None` when the flagged-valid data are not usable.
     fn control_torque(&mut self, bus: &AttitudeBus) -> Option<Vector3<f64>> {
-        let q_est = from_thesis(bus.q_est_bi).ok()?;
-        let q_des = from_thesis(bus.q_desired_bi).ok()?;
-        if !finite(&bus.omega_est_b_rad_s) || !finite(&bus.omega_ref_b_rad_s) {
-            return None;
-        }
+        let (q_est, q_des) = usable_attitude(bus)?;
         let gains = self.gains_for(bus)?;
-        let dq = attitude_error(&q_est, &q_des);
-        let omega_local = vec3(&bus.omega_est_b_rad_s) - vec3(&bus.omega_ref_b_rad_s);
-        Some(pd_torque(&gains, &dq, &omega_local))
+        Some(pd_torque_of_bus(bus, &q_est, &q_des, &gains))
     }
 
     /// [`PdGains::from_response`] of the bus fields, recomputed only when they change; `None`
@@ -667,6 +661,50 @@ impl WheelNode {
         });
         gains
     }
+}
+
+/// The estimated and desired attitudes of `bus`, when they and both rates are usable.
+fn usable_attitude(
+    bus: &AttitudeBus,
+) -> Option<(
+    nalgebra::UnitQuaternion<f64>,
+    nalgebra::UnitQuaternion<f64>,
+)> {
+    let q_est = from_thesis(bus.q_est_bi).ok()?;
+    let q_des = from_thesis(bus.q_desired_bi).ok()?;
+    if !finite(&bus.omega_est_b_rad_s) || !finite(&bus.omega_ref_b_rad_s) {
+        return None;
+    }
+    Some((q_est, q_des))
+}
+
+/// Eq. 145–146 with the given gains.
+fn pd_torque_of_bus(
+    bus: &AttitudeBus,
+    q_est: &nalgebra::UnitQuaternion<f64>,
+    q_des: &nalgebra::UnitQuaternion<f64>,
+    gains: &PdGains,
+) -> Vector3<f64> {
+    let dq = attitude_error(q_est, q_des);
+    let omega_local = vec3(&bus.omega_est_b_rad_s) - vec3(&bus.omega_ref_b_rad_s);
+    pd_torque(gains, &dq, &omega_local)
+}
+
+/// The control torque `L` of eq. 146 (motor-on-wheel, body axes \[N m\]) from the bus alone,
+/// bit for bit what [`WheelNode`] computes on a regulated step (the node caches the gains of
+/// eq. 153/154; recomputing them gives the same bits). `None` when the bus data are unusable
+/// (the node then holds with [`HoldReason::BadAttitudeData`]). The validity bits are not checked
+/// here: that is the caller's hold logic. For wheel nodes written outside Rust (the C ABI of
+/// `adcs-wheel-law`).
+pub fn bus_control_torque(bus: &AttitudeBus) -> Option<Vector3<f64>> {
+    let (q_est, q_des) = usable_attitude(bus)?;
+    let gains = PdGains::from_response(
+        &inertia_from_bus(&bus.inertia_est_kg_m2),
+        bus.omega_n_rad_s,
+        bus.zeta,
+    )
+    .ok()?;
+    Some(pd_torque_of_bus(bus, &q_est, &q_des, &gains))
 }
 
 #[cfg(test)]

@@ -567,3 +567,29 @@ fn gains_follow_every_change_of_the_bus_inertia_and_gain_set() {
         assert_eq!(out.command.torque_cmd_nm, 0.0);
     }
 }
+
+/// `bus_control_torque` (the C ABI's law) is the node's `L` bit for bit, on steps where the
+/// node's cached gains are reused and where they change, and refuses what the node refuses.
+#[test]
+fn bus_control_torque_is_the_nodes_torque_bit_for_bit() {
+    let mut node = WheelNode::new(&config([0.0, 0.6, 0.8], 1.0)).unwrap();
+    let mut b = bus();
+    for k in 0..4u32 {
+        b.step = u64::from(k);
+        b.omega_est_b_rad_s[0] += 1.0e-4 * f64::from(k);
+        if k == 2 {
+            b.zeta = 0.7;
+        }
+        let out = node.step(b.step, &WheelInputs { attitude: Some(&b), ..Default::default() });
+        let l = bus_control_torque(&b).unwrap();
+        assert_eq!(out.report.hold, None);
+        for i in 0..3 {
+            assert_eq!(l[i].to_bits(), out.report.control_torque_nm[i].to_bits(), "step {k}");
+        }
+    }
+    b.inertia_est_kg_m2 = [0.0; 9];
+    assert!(bus_control_torque(&b).is_none());
+    let mut nan = bus();
+    nan.omega_ref_b_rad_s[1] = f64::NAN;
+    assert!(bus_control_torque(&nan).is_none());
+}

@@ -1,0 +1,216 @@
+//! The open bus: the Python package `python/adcs_bus` and a wheel node written in Python.
+//!
+//! - The committed generated module `python/adcs_bus/messages.py` equals what
+//!   `adcs bus schema --python` prints (no Python needed).
+//! - roll30 over ipc with wheel rw4 run by `examples/python/wheel_node.py` gives a `run.mcap`
+//!   (and `timeseries.csv`) byte-identical to the in-process run; the same law moved by one ulp
+//!   gives a different file; a Python wheel killed with SIGKILL is recorded as lost and the run
+//!   goes on.
+//!
+//! The Python tests need an interpreter with `iceoryx2==0.10.0`: `$ADCS_PYTHON` (`.ci/run` makes
+//! `target/py-venv` and sets it). The package is taken from this checkout (`PYTHONPATH=python`).
+//! Without an interpreter they are skipped with a loud message, unless `ADCS_REQUIRE_PYTHON` is
+//! set to anything but `0` (CI sets 1), where they fail.
+
+mod common;
+
+use common::{adcs, describe, out_dir, run};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn the_committed_python_schema_is_current() {
+    let out = run(&["bus", "schema", "--python"]);
+    let generated = String::from_utf8(out.stdout).unwrap();
+    let path = repo().join("python/adcs_bus/messages.py");
+    let committed = std::fs::read_to_string(&path).unwrap_or_default();
+    assert!(
+        generated == committed,
+        "{} is stale: regenerate it with `adcs bus schema --python > python/adcs_bus/messages.py`",
+        path.display()
+    );
+    for needle in [
+        "class AttitudeBus(ctypes.Structure):",
+        "VALID_TORQUE = 0x1",
+        "EVENT_ID_MAX = 255",
+        "\"Truth\": ServiceSpec(\"adcs/truth\"",
+    ] {
+        assert!(generated.contains(needle), "{needle}");
+    }
+}
+
+/// The interpreter, or `None` (skip) when there is none and CI does not require one.
+fn python() -> Option<String> {
+    let required = std::env::var("ADCS_REQUIRE_PYTHON").is_ok_and(|v| !v.is_empty() && v != "0");
+    let py = std::env::var("ADCS_PYTHON").ok().filter(|p| !p.is_empty());
+    let usable = py.as_ref().is_some_and(|p| {
+        Command::new(p)
+            .args(["-c", "import iceoryx2"])
+            .status()
+            .is_ok_and(|s| s.success())
+    });
+    if usable {
+        return py;
+    }
+    if required {
+        panic!("ADCS_REQUIRE_PYTHON is set but $ADCS_PYTHON ({py:?}) cannot import iceoryx2");
+    }
+    let _ = std::io::Write::write_all(
+        &mut std::io::stderr(),
+        b"\n\n!!!!! SKIPPED tests/python.rs: no $ADCS_PYTHON with iceoryx2 (`.ci/run` makes \
+          target/py-venv). Set ADCS_REQUIRE_PYTHON=1 to fail instead.\n\n",
+    );
+    None
+}
+
+/// `scenarios/roll30.toml` with `duration_s` set, written into `dir`.
+fn roll30(duration_s: f64, dir: &Path) -> String {
+    let text = std::fs::read_to_string(repo().join("scenarios/roll30.toml")).unwrap();
+    let text: String = text
+        .lines()
+        .map(|l| {
+            if l.trim_start().starts_with("duration_s") {
+                format!("duration_s = {duration_s:?}\n")
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    std::fs::create_dir_all(dir).unwrap();
+    let path = dir.join("roll30.toml");
+    std::fs::write(&path, text).unwrap();
+    path.to_string_lossy().to_string()
+}
+
+/// `adcs run …` with the checkout's Python package on the path.
+fn adcs_py(args: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_adcs"));
+    c.args(args)
+        .env("PYTHONPATH", repo().join("python"))
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    c
+}
+
+fn run_py(args: &[&str]) -> std::process::Output {
+    let out = adcs_py(args).output().unwrap();
+    assert!(out.status.success(), "{}", describe(args, &out));
+    out
+}
+
+fn example(py: &str, script: &str) -> String {
+    format!("exec {py} {}", repo().join("examples/python").join(script).display())
+}
+
+#[test]
+fn a_python_wheel_joins_roll30_bit_for_bit_and_one_ulp_is_seen() {
+    let Some(py) = python() else { return };
+    let dir = out_dir("py-roll30");
+    let scenario = roll30(1200.0, &dir);
+    let (a, b, c) = (dir.join("inproc"), dir.join("ipc-py"), dir.join("ipc-ulp"));
+    run(&["run", &scenario, "--out", &a.to_string_lossy()]);
+    let exec = format!("rw4={}", example(&py, "wheel_node.py"));
+    let args = [
+        "run", &scenario, "--out", &b.to_string_lossy(), "--transport", "ipc", "--wheel-exec", &exec,
+    ];
+    run_py(&args);
+    for file in ["run.mcap", "timeseries.csv"] {
+        let (x, y) = (std::fs::read(a.join(file)).unwrap(), std::fs::read(b.join(file)).unwrap());
+        assert!(!x.is_empty());
+        assert!(x == y, "{file}: the Python wheel's run differs from the in-process run");
+    }
+    // The same law, one ulp up on every command: the recording must tell.
+    let variant = dir.join("ulp_node.py");
+    std::fs::write(
+        &variant,
+        format!(
+            "import math, sys\nsys.path.insert(0, {:?})\nimport wheel_node\n\
+             from adcs_bus.wheel import run_wheel\n\
+             def law(*a):\n    return math.nextafter(wheel_node.dot_law(*a), math.inf)\n\
+             sys.exit(run_wheel(law))\n",
+            repo().join("examples/python").display().to_string()
+        ),
+    )
+    .unwrap();
+    let exec = format!("rw4=exec {py} {}", variant.display());
+    let args = [
+        "run", &scenario, "--out", &c.to_string_lossy(), "--transport", "ipc", "--wheel-exec", &exec,
+    ];
+    run_py(&args);
+    let (x, z) = (std::fs::read(a.join("run.mcap")).unwrap(), std::fs::read(c.join("run.mcap")).unwrap());
+    assert!(x != z, "a law one ulp off gave the same recording");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Processes whose parent is `pid` and whose command line mentions `needle`.
+fn children_running(pid: u32, needle: &str) -> Vec<u32> {
+    let mut out = Vec::new();
+    for entry in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Ok(stat) = std::fs::read_to_string(entry.path().join("stat")) else { continue };
+        let Some(close) = stat.rfind(')') else { continue };
+        let ppid: Option<u32> = stat[close + 2..].split(' ').nth(1).and_then(|p| p.parse().ok());
+        let cmdline = std::fs::read(entry.path().join("cmdline")).unwrap_or_default();
+        if ppid == Some(pid) && String::from_utf8_lossy(&cmdline).contains(needle) {
+            if let Some(p) = entry.file_name().to_str().and_then(|s| s.parse().ok()) {
+                out.push(p);
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn a_killed_python_wheel_is_recorded_as_lost() {
+    let Some(py) = python() else { return };
+    let dir = out_dir("py-kill");
+    let scenario = roll30(600.0, &dir);
+    let out = dir.join("ipc");
+    let exec = format!("rw4={}", example(&py, "wheel_node.py"));
+    // Paced, so the wheel is surely still running when it is killed.
+    let args = [
+        "run", &scenario, "--out", &out.to_string_lossy(), "--transport", "ipc", "--speed", "200",
+        "--wheel-exec", &exec,
+    ];
+    let child = adcs_py(&args).spawn().unwrap();
+    let pid = child.id();
+    let start = Instant::now();
+    let victim = loop {
+        if let Some(p) = children_running(pid, "wheel_node.py").first() {
+            break *p;
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "the Python wheel never started");
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    std::thread::sleep(Duration::from_millis(1000));
+    assert!(Command::new("kill").args(["-KILL", &victim.to_string()]).status().unwrap().success());
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", describe(&args, &o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains(&format!("wheel-rw4 (pid {victim}) was killed by signal 9")), "{err}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let lost: Vec<(u64, String)> = s["membership"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| (m["wheel_id"].as_u64().unwrap(), m["change"].as_str().unwrap().to_string()))
+        .collect();
+    assert_eq!(lost, [(4, "lost".to_string())], "{s}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_wheel_exec_for_an_unknown_wheel_is_bad_input() {
+    let args = ["run", "--transport", "ipc", "--wheel-exec", "rw9=true", "--out", "/nonexistent/x"];
+    let o = adcs(&args);
+    assert_eq!(o.status.code(), Some(2), "{}", describe(&args, &o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("rw9"));
+    let args = ["run", "--wheel-exec", "rw1=true", "--out", "/nonexistent/x"];
+    let o = adcs(&args);
+    assert_eq!(o.status.code(), Some(2), "{}", describe(&args, &o));
+}
