@@ -104,7 +104,10 @@ fn run_py(args: &[&str]) -> std::process::Output {
 }
 
 fn example(py: &str, script: &str) -> String {
-    format!("exec {py} {}", repo().join("examples/python").join(script).display())
+    format!(
+        "exec {py} {}",
+        repo().join("examples/python").join(script).display()
+    )
 }
 
 #[test]
@@ -116,13 +119,26 @@ fn a_python_wheel_joins_roll30_bit_for_bit_and_one_ulp_is_seen() {
     run(&["run", &scenario, "--out", &a.to_string_lossy()]);
     let exec = format!("rw4={}", example(&py, "wheel_node.py"));
     let args = [
-        "run", &scenario, "--out", &b.to_string_lossy(), "--transport", "ipc", "--wheel-exec", &exec,
+        "run",
+        &scenario,
+        "--out",
+        &b.to_string_lossy(),
+        "--transport",
+        "ipc",
+        "--wheel-exec",
+        &exec,
     ];
     run_py(&args);
     for file in ["run.mcap", "timeseries.csv"] {
-        let (x, y) = (std::fs::read(a.join(file)).unwrap(), std::fs::read(b.join(file)).unwrap());
+        let (x, y) = (
+            std::fs::read(a.join(file)).unwrap(),
+            std::fs::read(b.join(file)).unwrap(),
+        );
         assert!(!x.is_empty());
-        assert!(x == y, "{file}: the Python wheel's run differs from the in-process run");
+        assert!(
+            x == y,
+            "{file}: the Python wheel's run differs from the in-process run"
+        );
     }
     // The same law, one ulp up on every command: the recording must tell.
     let variant = dir.join("ulp_node.py");
@@ -139,10 +155,20 @@ fn a_python_wheel_joins_roll30_bit_for_bit_and_one_ulp_is_seen() {
     .unwrap();
     let exec = format!("rw4=exec {py} {}", variant.display());
     let args = [
-        "run", &scenario, "--out", &c.to_string_lossy(), "--transport", "ipc", "--wheel-exec", &exec,
+        "run",
+        &scenario,
+        "--out",
+        &c.to_string_lossy(),
+        "--transport",
+        "ipc",
+        "--wheel-exec",
+        &exec,
     ];
     run_py(&args);
-    let (x, z) = (std::fs::read(a.join("run.mcap")).unwrap(), std::fs::read(c.join("run.mcap")).unwrap());
+    let (x, z) = (
+        std::fs::read(a.join("run.mcap")).unwrap(),
+        std::fs::read(c.join("run.mcap")).unwrap(),
+    );
     assert!(x != z, "a law one ulp off gave the same recording");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -151,9 +177,16 @@ fn a_python_wheel_joins_roll30_bit_for_bit_and_one_ulp_is_seen() {
 fn children_running(pid: u32, needle: &str) -> Vec<u32> {
     let mut out = Vec::new();
     for entry in std::fs::read_dir("/proc").unwrap().flatten() {
-        let Ok(stat) = std::fs::read_to_string(entry.path().join("stat")) else { continue };
-        let Some(close) = stat.rfind(')') else { continue };
-        let ppid: Option<u32> = stat[close + 2..].split(' ').nth(1).and_then(|p| p.parse().ok());
+        let Ok(stat) = std::fs::read_to_string(entry.path().join("stat")) else {
+            continue;
+        };
+        let Some(close) = stat.rfind(')') else {
+            continue;
+        };
+        let ppid: Option<u32> = stat[close + 2..]
+            .split(' ')
+            .nth(1)
+            .and_then(|p| p.parse().ok());
         let cmdline = std::fs::read(entry.path().join("cmdline")).unwrap_or_default();
         if ppid == Some(pid) && String::from_utf8_lossy(&cmdline).contains(needle) {
             if let Some(p) = entry.file_name().to_str().and_then(|s| s.parse().ok()) {
@@ -173,8 +206,16 @@ fn a_killed_python_wheel_is_recorded_as_lost() {
     let exec = format!("rw4={}", example(&py, "wheel_node.py"));
     // Paced, so the wheel is surely still running when it is killed.
     let args = [
-        "run", &scenario, "--out", &out.to_string_lossy(), "--transport", "ipc", "--speed", "200",
-        "--wheel-exec", &exec,
+        "run",
+        &scenario,
+        "--out",
+        &out.to_string_lossy(),
+        "--transport",
+        "ipc",
+        "--speed",
+        "200",
+        "--wheel-exec",
+        &exec,
     ];
     let child = adcs_py(&args).spawn().unwrap();
     let pid = child.id();
@@ -183,22 +224,39 @@ fn a_killed_python_wheel_is_recorded_as_lost() {
         if let Some(p) = children_running(pid, "wheel_node.py").first() {
             break *p;
         }
-        assert!(start.elapsed() < Duration::from_secs(60), "the Python wheel never started");
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the Python wheel never started"
+        );
         std::thread::sleep(Duration::from_millis(20));
     };
     std::thread::sleep(Duration::from_millis(1000));
-    assert!(Command::new("kill").args(["-KILL", &victim.to_string()]).status().unwrap().success());
+    assert!(
+        Command::new("kill")
+            .args(["-KILL", &victim.to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
     let o = child.wait_with_output().unwrap();
     assert!(o.status.success(), "{}", describe(&args, &o));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains(&format!("wheel-rw4 (pid {victim}) was killed by signal 9")), "{err}");
+    assert!(
+        err.contains(&format!("wheel-rw4 (pid {victim}) was killed by signal 9")),
+        "{err}"
+    );
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     let lost: Vec<(u64, String)> = s["membership"]
         .as_array()
         .unwrap()
         .iter()
-        .map(|m| (m["wheel_id"].as_u64().unwrap(), m["change"].as_str().unwrap().to_string()))
+        .map(|m| {
+            (
+                m["wheel_id"].as_u64().unwrap(),
+                m["change"].as_str().unwrap().to_string(),
+            )
+        })
         .collect();
     assert_eq!(lost, [(4, "lost".to_string())], "{s}");
     let _ = std::fs::remove_dir_all(&dir);
@@ -206,7 +264,15 @@ fn a_killed_python_wheel_is_recorded_as_lost() {
 
 #[test]
 fn a_wheel_exec_for_an_unknown_wheel_is_bad_input() {
-    let args = ["run", "--transport", "ipc", "--wheel-exec", "rw9=true", "--out", "/nonexistent/x"];
+    let args = [
+        "run",
+        "--transport",
+        "ipc",
+        "--wheel-exec",
+        "rw9=true",
+        "--out",
+        "/nonexistent/x",
+    ];
     let o = adcs(&args);
     assert_eq!(o.status.code(), Some(2), "{}", describe(&args, &o));
     assert!(String::from_utf8_lossy(&o.stderr).contains("rw9"));

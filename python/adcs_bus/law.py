@@ -6,8 +6,8 @@ construction, where a prose specification would break silently on any change of 
 What a user writes in Python is the rest of the law (hold rules, the dot share, the limits).
 
 The library is looked up in `$ADCS_WHEEL_LAW_LIB`, else next to the `adcs` executable
-(`$ADCS_BIN_DIR`, which the launcher sets for `--wheel-exec`), else in `target/release` and
-`target/debug` of the current directory.
+(`$ADCS_BIN_DIR`, which the launcher sets for `--wheel-exec`, or its `deps/`), else in
+`target/release` and `target/debug` (and their `deps/`) of the current directory.
 """
 
 import ctypes
@@ -42,13 +42,15 @@ def _find_library():
     explicit = os.environ.get("ADCS_WHEEL_LAW_LIB")
     if explicit:
         return explicit
-    dirs = [os.environ.get("ADCS_BIN_DIR", ""), "target/release", "target/debug"]
+    # Cargo leaves a dependency's cdylib in `deps/` next to the binaries.
+    bins = [os.environ.get("ADCS_BIN_DIR", ""), "target/release", "target/debug"]
+    dirs = [d2 for d in bins if d for d2 in (d, os.path.join(d, "deps"))]
     for d in dirs:
         if d and os.path.isfile(os.path.join(d, LIBRARY)):
             return os.path.join(d, LIBRARY)
     raise OSError(
-        f"{LIBRARY} not found (looked in $ADCS_WHEEL_LAW_LIB, $ADCS_BIN_DIR, target/release, "
-        f"target/debug): build it with `cargo build --release`"
+        f"{LIBRARY} not found (looked in $ADCS_WHEEL_LAW_LIB, {dirs}): build it with "
+        f"`cargo build --release`"
     )
 
 

@@ -105,6 +105,29 @@ fn enum_values(expected: &str) -> Vec<(u32, String)> {
         .collect()
 }
 
+/// The `name:type` items of a layout body, split on the `;` that are not inside an array type
+/// (`[f64; 3]`).
+fn layout_fields(body: &str) -> Vec<&str> {
+    let (mut out, mut depth, mut start) = (Vec::new(), 0usize, 0usize);
+    for (i, c) in body.char_indices() {
+        match c {
+            '[' => depth += 1,
+            ']' => depth = depth.saturating_sub(1),
+            ';' if depth == 0 => {
+                if i > start {
+                    out.push(&body[start..i]);
+                }
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    if start < body.len() {
+        out.push(&body[start..]);
+    }
+    out
+}
+
 /// `CamelCase` → `CAMEL_CASE`.
 fn upper_snake(name: &str) -> String {
     let mut out = String::new();
@@ -183,14 +206,18 @@ pub fn python_module() -> Result<String, Failure> {
     }
     for msg in &infos {
         let _ = writeln!(s, "\n\nclass {}(ctypes.Structure):", msg.rust_name);
-        let _ = writeln!(s, "    \"\"\"`{}` ({} bytes).\"\"\"\n", msg.type_name, msg.size);
+        let _ = writeln!(
+            s,
+            "    \"\"\"`{}` ({} bytes).\"\"\"\n",
+            msg.type_name, msg.size
+        );
         let _ = writeln!(s, "    _fields_ = [");
         let body = msg
             .layout
             .split_once('{')
             .and_then(|(_, b)| b.strip_suffix('}'))
             .unwrap_or("");
-        for field in body.split(';').filter(|f| !f.is_empty()) {
+        for field in layout_fields(body) {
             let (name, ty) = field.split_once(':').ok_or_else(|| {
                 Failure::Run(format!("bus schema: malformed layout field {field:?}"))
             })?;
@@ -216,7 +243,10 @@ pub fn python_module() -> Result<String, Failure> {
     let enums = [
         ("WheelHealth", WheelHealth::try_from(u32::MAX).err()),
         ("AnnounceAction", AnnounceAction::try_from(u32::MAX).err()),
-        ("MembershipChange", MembershipChange::try_from(u32::MAX).err()),
+        (
+            "MembershipChange",
+            MembershipChange::try_from(u32::MAX).err(),
+        ),
     ];
     for (name, err) in enums {
         let expected = err.map(|e| e.expected).unwrap_or("");
@@ -300,12 +330,23 @@ mod tests {
     #[test]
     fn ctypes_spellings_and_enum_lists() {
         assert_eq!(ctype("u64").ok(), Some("ctypes.c_uint64".to_string()));
-        assert_eq!(ctype("[f64; 3]").ok(), Some("ctypes.c_double * 3".to_string()));
+        assert_eq!(
+            ctype("[f64; 3]").ok(),
+            Some("ctypes.c_double * 3".to_string())
+        );
         assert!(ctype("f32").is_err());
         assert_eq!(
             enum_values("0=Ok 1=Unpowered 2=Stuck "),
-            vec![(0, "Ok".into()), (1, "Unpowered".into()), (2, "Stuck".into())]
+            vec![
+                (0, "Ok".into()),
+                (1, "Unpowered".into()),
+                (2, "Stuck".into())
+            ]
         );
         assert_eq!(upper_snake("Unpowered"), "UNPOWERED");
+        assert_eq!(
+            layout_fields("step:u64;r_m:[f64; 3];valid:u32;"),
+            ["step:u64", "r_m:[f64; 3]", "valid:u32"]
+        );
     }
 }

@@ -60,7 +60,10 @@ fn wheel_execs(
         ));
     }
     for pair in &args.wheel_exec {
-        let Some((name, cmd)) = pair.split_once('=').filter(|(n, c)| !n.is_empty() && !c.trim().is_empty()) else {
+        let Some((name, cmd)) = pair
+            .split_once('=')
+            .filter(|(n, c)| !n.is_empty() && !c.trim().is_empty())
+        else {
             return Err(Failure::Input(format!(
                 "--wheel-exec {pair:?}: expected NAME=CMD (a wheel name and a command)"
             )));

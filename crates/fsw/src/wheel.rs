@@ -666,10 +666,7 @@ impl WheelNode {
 /// The estimated and desired attitudes of `bus`, when they and both rates are usable.
 fn usable_attitude(
     bus: &AttitudeBus,
-) -> Option<(
-    nalgebra::UnitQuaternion<f64>,
-    nalgebra::UnitQuaternion<f64>,
-)> {
+) -> Option<(nalgebra::UnitQuaternion<f64>, nalgebra::UnitQuaternion<f64>)> {
     let q_est = from_thesis(bus.q_est_bi).ok()?;
     let q_des = from_thesis(bus.q_desired_bi).ok()?;
     if !finite(&bus.omega_est_b_rad_s) || !finite(&bus.omega_ref_b_rad_s) {

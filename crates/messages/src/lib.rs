@@ -514,36 +514,108 @@ impl Membership {
 /// in source order. A test checks that it lists every `pub const …: u32` of those blocks.
 pub const BIT_CONSTANTS: &[(&str, &str, u32)] = &[
     ("SensorFrame", "VALID_ORBIT", SensorFrame::VALID_ORBIT),
-    ("SensorFrame", "VALID_GYRO_COARSE", SensorFrame::VALID_GYRO_COARSE),
-    ("SensorFrame", "VALID_GYRO_PRECISE", SensorFrame::VALID_GYRO_PRECISE),
+    (
+        "SensorFrame",
+        "VALID_GYRO_COARSE",
+        SensorFrame::VALID_GYRO_COARSE,
+    ),
+    (
+        "SensorFrame",
+        "VALID_GYRO_PRECISE",
+        SensorFrame::VALID_GYRO_PRECISE,
+    ),
     ("SensorFrame", "VALID_SUN", SensorFrame::VALID_SUN),
-    ("SensorFrame", "VALID_MAG_INNER", SensorFrame::VALID_MAG_INNER),
-    ("SensorFrame", "VALID_MAG_OUTER", SensorFrame::VALID_MAG_OUTER),
-    ("SensorFrame", "VALID_STAR_TRACKER", SensorFrame::VALID_STAR_TRACKER),
+    (
+        "SensorFrame",
+        "VALID_MAG_INNER",
+        SensorFrame::VALID_MAG_INNER,
+    ),
+    (
+        "SensorFrame",
+        "VALID_MAG_OUTER",
+        SensorFrame::VALID_MAG_OUTER,
+    ),
+    (
+        "SensorFrame",
+        "VALID_STAR_TRACKER",
+        SensorFrame::VALID_STAR_TRACKER,
+    ),
     ("SensorFrame", "VALID_POWER", SensorFrame::VALID_POWER),
     ("SensorFrame", "VALID_STATUS", SensorFrame::VALID_STATUS),
-    ("SensorFrame", "STATUS_GYRO_COARSE", SensorFrame::STATUS_GYRO_COARSE),
-    ("SensorFrame", "STATUS_GYRO_PRECISE", SensorFrame::STATUS_GYRO_PRECISE),
-    ("SensorFrame", "STATUS_SUN_SENSOR", SensorFrame::STATUS_SUN_SENSOR),
-    ("SensorFrame", "STATUS_MAG_INNER", SensorFrame::STATUS_MAG_INNER),
-    ("SensorFrame", "STATUS_MAG_OUTER", SensorFrame::STATUS_MAG_OUTER),
-    ("SensorFrame", "STATUS_STAR_TRACKER", SensorFrame::STATUS_STAR_TRACKER),
-    ("SensorFrame", "STATUS_MAGNETORQUERS", SensorFrame::STATUS_MAGNETORQUERS),
-    ("SensorFrame", "STATUS_OUTER_MAG_DEPLOYED", SensorFrame::STATUS_OUTER_MAG_DEPLOYED),
-    ("SensorFrame", "STATUS_SOLAR_PANELS_DEPLOYED", SensorFrame::STATUS_SOLAR_PANELS_DEPLOYED),
+    (
+        "SensorFrame",
+        "STATUS_GYRO_COARSE",
+        SensorFrame::STATUS_GYRO_COARSE,
+    ),
+    (
+        "SensorFrame",
+        "STATUS_GYRO_PRECISE",
+        SensorFrame::STATUS_GYRO_PRECISE,
+    ),
+    (
+        "SensorFrame",
+        "STATUS_SUN_SENSOR",
+        SensorFrame::STATUS_SUN_SENSOR,
+    ),
+    (
+        "SensorFrame",
+        "STATUS_MAG_INNER",
+        SensorFrame::STATUS_MAG_INNER,
+    ),
+    (
+        "SensorFrame",
+        "STATUS_MAG_OUTER",
+        SensorFrame::STATUS_MAG_OUTER,
+    ),
+    (
+        "SensorFrame",
+        "STATUS_STAR_TRACKER",
+        SensorFrame::STATUS_STAR_TRACKER,
+    ),
+    (
+        "SensorFrame",
+        "STATUS_MAGNETORQUERS",
+        SensorFrame::STATUS_MAGNETORQUERS,
+    ),
+    (
+        "SensorFrame",
+        "STATUS_OUTER_MAG_DEPLOYED",
+        SensorFrame::STATUS_OUTER_MAG_DEPLOYED,
+    ),
+    (
+        "SensorFrame",
+        "STATUS_SOLAR_PANELS_DEPLOYED",
+        SensorFrame::STATUS_SOLAR_PANELS_DEPLOYED,
+    ),
     ("AttitudeBus", "VALID_ESTIMATE", AttitudeBus::VALID_ESTIMATE),
-    ("AttitudeBus", "VALID_REFERENCE", AttitudeBus::VALID_REFERENCE),
+    (
+        "AttitudeBus",
+        "VALID_REFERENCE",
+        AttitudeBus::VALID_REFERENCE,
+    ),
     ("AttitudeBus", "VALID_GAINS", AttitudeBus::VALID_GAINS),
-    ("AttitudeBus", "FLAG_REGULATION_ON", AttitudeBus::FLAG_REGULATION_ON),
+    (
+        "AttitudeBus",
+        "FLAG_REGULATION_ON",
+        AttitudeBus::FLAG_REGULATION_ON,
+    ),
     ("WheelTelemetry", "VALID_SPEED", WheelTelemetry::VALID_SPEED),
     ("WheelCommand", "VALID_TORQUE", WheelCommand::VALID_TORQUE),
     ("WheelStatus", "VALID_MOMENTUM", WheelStatus::VALID_MOMENTUM),
-    ("WheelAnnounce", "VALID_ANNOUNCE", WheelAnnounce::VALID_ANNOUNCE),
+    (
+        "WheelAnnounce",
+        "VALID_ANNOUNCE",
+        WheelAnnounce::VALID_ANNOUNCE,
+    ),
     ("DipoleCommand", "VALID_DIPOLE", DipoleCommand::VALID_DIPOLE),
     ("ModeState", "VALID_MODES", ModeState::VALID_MODES),
     ("ModeState", "VALID_COMMANDS", ModeState::VALID_COMMANDS),
     ("Truth", "VALID_TRUTH", Truth::VALID_TRUTH),
-    ("Membership", "VALID_MEMBERSHIP", Membership::VALID_MEMBERSHIP),
+    (
+        "Membership",
+        "VALID_MEMBERSHIP",
+        Membership::VALID_MEMBERSHIP,
+    ),
 ];
 
 // ---------------------------------------------------------------------------------------------
@@ -1071,7 +1143,9 @@ mod tests {
         for line in src.lines() {
             if let Some(rest) = line.strip_prefix("impl ") {
                 let ty = rest.trim_end_matches(" {");
-                in_message_impl = SERVICES.iter().any(|s| s.type_name.split("::").nth(1) == Some(ty));
+                in_message_impl = SERVICES
+                    .iter()
+                    .any(|s| s.type_name.split("::").nth(1) == Some(ty));
                 continue;
             }
             if line.starts_with('}') {
@@ -1084,10 +1158,17 @@ mod tests {
                 found.push(name.to_owned());
             }
         }
-        let listed: Vec<String> = BIT_CONSTANTS.iter().map(|(_, c, _)| c.to_string()).collect();
+        let listed: Vec<String> = BIT_CONSTANTS
+            .iter()
+            .map(|(_, c, _)| c.to_string())
+            .collect();
         assert_eq!(found, listed);
         assert!(BIT_CONSTANTS.iter().any(|&(t, c, v)| (t, c, v)
-            == ("AttitudeBus", "FLAG_REGULATION_ON", AttitudeBus::FLAG_REGULATION_ON)));
+            == (
+                "AttitudeBus",
+                "FLAG_REGULATION_ON",
+                AttitudeBus::FLAG_REGULATION_ON
+            )));
     }
 
     #[test]

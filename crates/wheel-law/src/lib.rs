@@ -24,7 +24,9 @@
 use adcs_fsw::wheel::{DistributionLaw, WheelNode};
 use adcs_messages::{AnnounceAction, AttitudeBus, WheelAnnounce};
 use adcs_runtime::Scenario;
-use adcs_runtime::roles::{live_wheel_spec, wheel_announce, wheel_config, wheel_node_span, wheel_spec};
+use adcs_runtime::roles::{
+    live_wheel_spec, wheel_announce, wheel_config, wheel_node_span, wheel_spec,
+};
 use std::ffi::{CStr, c_char};
 
 /// Version of this ABI: bumped when a structure or a signature changes.
@@ -164,7 +166,12 @@ pub unsafe extern "C" fn adcs_wheel_config(
         let a = unsafe { std::slice::from_raw_parts(live_axis, 3) };
         Some([a[0], a[1], a[2]])
     };
-    match config_of(&path.to_string_lossy(), &name.to_string_lossy(), live, live_id) {
+    match config_of(
+        &path.to_string_lossy(),
+        &name.to_string_lossy(),
+        live,
+        live_id,
+    ) {
         Ok(c) => {
             // SAFETY: `out` is a writable WheelLawConfig by the contract.
             unsafe { out.write(c) };
@@ -245,7 +252,10 @@ mod tests {
         let text = std::fs::read_to_string(ROLL30).unwrap();
         let s = Scenario::parse("roll30", &text).unwrap();
         let node = WheelNode::new(&wheel_config(wheel_spec(&s, "rw4").unwrap(), &s)).unwrap();
-        assert_eq!(c.axis_b.map(f64::to_bits), [node.axis_b().x, node.axis_b().y, node.axis_b().z].map(f64::to_bits));
+        assert_eq!(
+            c.axis_b.map(f64::to_bits),
+            [node.axis_b().x, node.axis_b().y, node.axis_b().z].map(f64::to_bits)
+        );
         assert_eq!(c.announce.wheel_id, 4);
         let err = config_of(ROLL30, "rw9", None, 0).unwrap_err();
         assert!(err.contains("roll30.toml") && err.contains("rw9"), "{err}");
@@ -258,22 +268,39 @@ mod tests {
     fn the_c_entry_points_refuse_null_and_report_errors() {
         let mut l = [9.0; 3];
         // SAFETY: null bus on purpose; `l` is three f64.
-        assert_eq!(unsafe { adcs_control_torque(std::ptr::null(), l.as_mut_ptr()) }, ERR_ARGUMENT);
+        assert_eq!(
+            unsafe { adcs_control_torque(std::ptr::null(), l.as_mut_ptr()) },
+            ERR_ARGUMENT
+        );
         let bus = AttitudeBus::default();
         // SAFETY: valid pointers.
-        assert_eq!(unsafe { adcs_control_torque(&bus, l.as_mut_ptr()) }, ERR_UNUSABLE);
+        assert_eq!(
+            unsafe { adcs_control_torque(&bus, l.as_mut_ptr()) },
+            ERR_UNUSABLE
+        );
         assert_eq!(l, [0.0; 3]);
         let mut out = WheelLawConfig::default();
         let mut err = [0 as c_char; 64];
         let path = c"/nonexistent/scenario.toml";
         // SAFETY: valid NUL-terminated strings and buffers.
         let rc = unsafe {
-            adcs_wheel_config(path.as_ptr(), c"rw1".as_ptr(), std::ptr::null(), 0, &mut out, err.as_mut_ptr(), err.len())
+            adcs_wheel_config(
+                path.as_ptr(),
+                c"rw1".as_ptr(),
+                std::ptr::null(),
+                0,
+                &mut out,
+                err.as_mut_ptr(),
+                err.len(),
+            )
         };
         assert_eq!(rc, ERR_ARGUMENT);
         // SAFETY: the function NUL-terminated the buffer.
         let text = unsafe { CStr::from_ptr(err.as_ptr()) }.to_string_lossy();
         assert!(text.starts_with("/nonexistent/scenario.toml"), "{text}");
-        assert_eq!(adcs_wheel_law_config_size(), core::mem::size_of::<WheelLawConfig>());
+        assert_eq!(
+            adcs_wheel_law_config_size(),
+            core::mem::size_of::<WheelLawConfig>()
+        );
     }
 }

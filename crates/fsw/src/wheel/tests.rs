@@ -580,11 +580,21 @@ fn bus_control_torque_is_the_nodes_torque_bit_for_bit() {
         if k == 2 {
             b.zeta = 0.7;
         }
-        let out = node.step(b.step, &WheelInputs { attitude: Some(&b), ..Default::default() });
+        let out = node.step(
+            b.step,
+            &WheelInputs {
+                attitude: Some(&b),
+                ..Default::default()
+            },
+        );
         let l = bus_control_torque(&b).unwrap();
         assert_eq!(out.report.hold, None);
         for i in 0..3 {
-            assert_eq!(l[i].to_bits(), out.report.control_torque_nm[i].to_bits(), "step {k}");
+            assert_eq!(
+                l[i].to_bits(),
+                out.report.control_torque_nm[i].to_bits(),
+                "step {k}"
+            );
         }
     }
     b.inertia_est_kg_m2 = [0.0; 9];
