@@ -188,10 +188,11 @@ fn children_running(pid: u32, needle: &str) -> Vec<u32> {
             .nth(1)
             .and_then(|p| p.parse().ok());
         let cmdline = std::fs::read(entry.path().join("cmdline")).unwrap_or_default();
-        if ppid == Some(pid) && String::from_utf8_lossy(&cmdline).contains(needle) {
-            if let Some(p) = entry.file_name().to_str().and_then(|s| s.parse().ok()) {
-                out.push(p);
-            }
+        if ppid == Some(pid)
+            && String::from_utf8_lossy(&cmdline).contains(needle)
+            && let Some(p) = entry.file_name().to_str().and_then(|s| s.parse().ok())
+        {
+            out.push(p);
         }
     }
     out

@@ -589,12 +589,8 @@ fn bus_control_torque_is_the_nodes_torque_bit_for_bit() {
         );
         let l = bus_control_torque(&b).unwrap();
         assert_eq!(out.report.hold, None);
-        for i in 0..3 {
-            assert_eq!(
-                l[i].to_bits(),
-                out.report.control_torque_nm[i].to_bits(),
-                "step {k}"
-            );
+        for (a, b) in l.iter().zip(out.report.control_torque_nm.iter()) {
+            assert_eq!(a.to_bits(), b.to_bits(), "step {k}");
         }
     }
     b.inertia_est_kg_m2 = [0.0; 9];
