@@ -21,6 +21,11 @@ from . import messages as m
 DEFAULT_ROOT_DIR = "/tmp/adcs-iox2"
 
 
+def _value(attr):
+    """A binding attribute that is a getter in some classes and a method in others."""
+    return attr() if callable(attr) else attr
+
+
 class BusError(Exception):
     """A bus operation failed; the message names the service and the cause."""
 
@@ -76,8 +81,9 @@ class BusNode:
         n = 0
         for state in self._states():
             if isinstance(state, iox.NodeState.Alive):
-                details = state._0.details()
-                if details is not None and details.name.as_str() == name:
+                # The binding exposes the view as `._0`; getters and methods vary by class.
+                details = _value(state._0.details)
+                if details is not None and _value(details.name).as_str() == name:
                     n += 1
         return n
 
@@ -172,7 +178,7 @@ class Publisher:
             raise BusError(f"sending step {msg.step} on {self.name!r}: {e}") from e
 
     def subscriber_count(self):
-        return self.factory.dynamic_config().number_of_subscribers()
+        return _value(_value(self.factory.dynamic_config).number_of_subscribers)
 
     def wait_for_subscribers(self, n, timeout_s=60.0):
         """Start-up barrier: at least `n` subscribers (no history: earlier samples are lost)."""
@@ -230,7 +236,7 @@ class Subscriber:
         return None
 
     def publisher_count(self):
-        return self.factory.dynamic_config().number_of_publishers()
+        return _value(_value(self.factory.dynamic_config).number_of_publishers)
 
     def _wait_until(self, step, ready, timeout_s):
         found = ready(step)
