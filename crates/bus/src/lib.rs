@@ -127,7 +127,11 @@ pub const SEND_LIVENESS_PERIOD: Duration = Duration::from_millis(100);
 
 /// Largest event id used on the companion event services. Ids are wake-ups only; the step number
 /// modulo this bound is sent to ease debugging.
-const EVENT_ID_MAX: usize = 255;
+pub const EVENT_ID_MAX: usize = 255;
+
+/// Samples a subscriber may hold borrowed at once (every service; a reader copies a sample out
+/// and releases it before the next one).
+pub const SUBSCRIBER_MAX_BORROWED_SAMPLES: usize = 1;
 
 /// The per-user directory of adcs's run state: `/tmp/adcs-<effective uid>`, created 0700.
 ///
@@ -827,7 +831,7 @@ impl BusNode {
             .max_nodes(l.max_nodes)
             .history_size(l.history_size)
             .subscriber_max_buffer_size(l.subscriber_buffer_size)
-            .subscriber_max_borrowed_samples(1)
+            .subscriber_max_borrowed_samples(SUBSCRIBER_MAX_BORROWED_SAMPLES)
             .enable_safe_overflow(false)
             .open_or_create_with_attributes(&verifier);
         match result {
