@@ -14,8 +14,8 @@ EVENT_ID_MAX = 255
 # Service attribute holding the payload's layout hash (16 hex digits); required on open.
 LAYOUT_HASH_KEY = "adcs.layout_hash"
 SUBSCRIBER_MAX_BORROWED_SAMPLES = 1
-# A publisher's retry budget into a full subscriber buffer before it gives up [s].
-SEND_RETRY_TIMEOUT_S = 2.0
+# How long a publisher waits on a full buffer of a live subscriber before the run fails, unless --watchdog-s says otherwise [s].
+DEFAULT_WATCHDOG_S = 30.0
 # ModeState.flags bit: the mode manager requests attitude regulation.
 MODE_FLAG_REGULATION = 2
 # Version of the C ABI of libadcs_wheel_law (see adcs_bus.law).

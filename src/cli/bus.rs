@@ -176,8 +176,8 @@ pub fn python_module() -> Result<String, Failure> {
     );
     let _ = writeln!(
         s,
-        "# A publisher's retry budget into a full subscriber buffer before it gives up [s].\nSEND_RETRY_TIMEOUT_S = {:?}",
-        adcs_bus::SEND_RETRY_TIMEOUT.as_secs_f64()
+        "# How long a publisher waits on a full buffer of a live subscriber before the run fails, unless --watchdog-s says otherwise [s].\nDEFAULT_WATCHDOG_S = {:?}",
+        adcs_bus::DEFAULT_WATCHDOG.as_secs_f64()
     );
     let _ = writeln!(
         s,

@@ -6,7 +6,7 @@ use adcs_runtime::{
     Engine, Fanout, MISSION_SCENARIO, MISSION_SCENARIO_NAME, Metrics, Observer, Recorder, Scenario,
     StepMessages, Summary,
 };
-use clap::{Args, Subcommand, ValueEnum};
+use clap::{Args, ValueEnum};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -86,8 +86,6 @@ fn wheel_execs(
         }
     }
     Ok(out)
-}
-
 }
 
 fn load(path: Option<&PathBuf>) -> Result<(String, String, Scenario), Failure> {

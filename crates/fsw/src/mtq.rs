@@ -44,7 +44,7 @@ use crate::modes::{FLAG_DESATURATION, FLAG_DETUMBLING};
 use crate::{arr3, finite, vec3};
 
 /// Which detumbling law (thesis §10.3, table 8).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DetumbleLawKind {
     /// B-dot, static gain (eq. 166).
@@ -61,7 +61,7 @@ pub enum DetumbleLawKind {
 }
 
 /// Which rate the gyro-feedback laws use.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RateInput {
     /// The attitude-bus estimate when valid, else the coarse gyro.

@@ -451,7 +451,7 @@ pub const DEFAULT_DETUMBLE_K_NMS: f64 = 8.3765e-3;
 
 /// `[control.detumble]`: the detumbling law of the magnetorquer node (thesis §10.3, table 8).
 /// Every field has today's default, so a scenario without the section flies as before.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DetumbleSpec {
     /// `bdot` (default), `bdot_dynamic`, `gyro`, `gyro_dynamic` or `bang_bang`.
