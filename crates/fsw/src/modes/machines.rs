@@ -593,6 +593,13 @@ pub struct MachinesConfig {
     /// SAR roll about the LVLH x axis \[deg\] (thesis §3: 30).
     #[serde(default = "d_roll_deg")]
     pub sar_roll_deg: f64,
+    /// Keep the dynamic gains (`dynamic_control_flag`) through the SAR scan (b50). Default
+    /// false, as §11 ("the dynamic control is deactivated to avoid … blurring the image"); the
+    /// cruise gains (ωn 0.01 rad/s) cannot hold the 30° roll against the gravity-gradient
+    /// torque (steady-state error ≈ 0.6° for Infante deployed, docs/DIFFERENCES.md), so the
+    /// mission scenario keeps them dynamic.
+    #[serde(default)]
+    pub dynamic_control_in_scan: bool,
     /// The passes, in time order.
     #[serde(default)]
     pub sar: Vec<SarPass>,
@@ -617,6 +624,7 @@ impl Default for MachinesConfig {
             maneuver_s: d_maneuver_s(),
             roll_back_s: d_maneuver_s(),
             sar_roll_deg: d_roll_deg(),
+            dynamic_control_in_scan: false,
             sar: Vec::new(),
         }
     }
@@ -967,6 +975,9 @@ impl Machines {
         }
         if sar_status {
             flags |= FLAG_SAR_STATUS;
+        }
+        if c.dynamic_control_in_scan && next[idx::MISSION] == 50 {
+            flags |= FLAG_DYNAMIC_CONTROL;
         }
         if eclipse_status {
             flags |= FLAG_ECLIPSE;
