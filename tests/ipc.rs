@@ -113,9 +113,11 @@ fn default_scenario_over_ipc_is_bit_identical_to_inproc() {
     assert_eq!(s["completed"], true);
     assert_eq!(summary(&a)["pointing_error"], s["pointing_error"]);
     // Nothing but the three results is left in the output directory, and nothing in /dev/shm.
+    // (Hidden files aside: `.adcs-run.lock` stays, held by no one once the run is over.)
     let mut files: Vec<String> = std::fs::read_dir(&b)
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| !n.starts_with('.'))
         .collect();
     files.sort();
     assert_eq!(files, ["run.mcap", "summary.json", "timeseries.csv"]);
@@ -794,7 +796,37 @@ fn a_wheel_removed_and_added_again_completes_over_ipc_as_in_process() {
     let scn = dir.join("readd.toml");
     std::fs::write(&scn, text).unwrap();
     let scn = scn.to_string_lossy().to_string();
+    // The same name and id again is refused by the scenario's validation (a wheel is added
+    // once): both transports say so the same way, and neither hangs.
     let outs = [dir.join("inproc"), dir.join("ipc")];
+    let mut errors = Vec::new();
+    for (out, transport) in outs.iter().zip(["inproc", "ipc"]) {
+        let o = out.to_string_lossy().to_string();
+        let args = ["run", &scn, "--transport", transport, "--out", &o];
+        let mut child = adcs(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let status = wait_with_limit(&mut child, Duration::from_secs(120));
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(status.code(), Some(2), "{}", describe(&args, &out));
+        errors.push(String::from_utf8_lossy(&out.stderr).to_string());
+    }
+    assert!(
+        errors[0].contains("duplicate wheel name `rw4`"),
+        "{}",
+        errors[0]
+    );
+    assert_eq!(errors[0], errors[1]);
+    // Under a new name the wheel comes back, bit-identical across transports.
+    std::fs::write(
+        &scn,
+        std::fs::read_to_string(&scn)
+            .unwrap()
+            .replace("name = \"rw4\", id = 4", "name = \"rw6\", id = 6"),
+    )
+    .unwrap();
     for (out, transport) in outs.iter().zip(["inproc", "ipc"]) {
         let o = out.to_string_lossy().to_string();
         let args = ["run", &scn, "--transport", transport, "--out", &o];
@@ -807,7 +839,7 @@ fn a_wheel_removed_and_added_again_completes_over_ipc_as_in_process() {
         let out = child.wait_with_output().unwrap();
         assert!(status.success(), "{}", describe(&args, &out));
     }
-    same_files(&outs[0], &outs[1], "remove then add rw4");
+    same_files(&outs[0], &outs[1], "remove rw4, add rw6");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -840,7 +872,11 @@ fn set_up_errors_agree_across_transports_and_a_busy_out_dir_is_refused() {
         let out = adcs(&args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{}", describe(&args, &out));
         let err = String::from_utf8_lossy(&out.stderr).to_string();
-        assert!(err.contains("set-up"), "{}", describe(&args, &out));
+        assert!(
+            err.contains("inertia_deployed_kg_m2"),
+            "{}",
+            describe(&args, &out)
+        );
         errors.push(err);
     }
     assert_eq!(errors[0], errors[1]);

@@ -336,7 +336,7 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
         for (a, b) in bands(t, |i| rec.main_mode[i] == *m) {
             let mut shade = Shade::new(a, b).map_err(plot_failure)?.color(colour);
             if !labelled && b - a > 0.08 * span {
-                shade = shade.label(&mode_name(*m));
+                shade = shade.label(mode_name(*m));
                 labelled = true;
             }
             euler = euler.shade(shade);

@@ -1264,7 +1264,16 @@ mod ipc {
                         let (ok, message) =
                             handle_request(&req, &mut wheels, children, announce, run_id);
                         match wheels.pending_adds.last_mut() {
-                            Some(add) if ok && message.is_empty() => add.reply = path,
+                            // Answered at join: taken out of the pending requests now, so the
+                            // next poll does not handle it again (and refuse the name as used).
+                            Some(add) if ok && message.is_empty() => {
+                                let taken = path.with_extension("taken");
+                                add.reply = if std::fs::rename(&path, &taken).is_ok() {
+                                    taken
+                                } else {
+                                    path
+                                };
+                            }
                             _ => control.reply(&path, ok, &message),
                         }
                     }

@@ -432,12 +432,10 @@ fn read_records(
             }
             mcap::records::op::SCHEMA | mcap::records::op::CHANNEL | mcap::records::op::MESSAGE => {
                 // Records outside chunks: in the summary they repeat what the chunks declared.
-                if declared
+                let message = declared
                     .record(opcode, &body, on)
-                    .map_err(|e| format!("{}: {e}", here(opcode)))?
-                {
-                    out.messages += 1;
-                }
+                    .map_err(|e| format!("{}: {e}", here(opcode)))?;
+                out.messages += u64::from(message);
             }
             _ => {}
         }

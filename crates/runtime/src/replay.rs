@@ -548,7 +548,7 @@ struct WheelReplay {
 enum NodeState {
     Ads(Box<AdsRole>),
     Modes(ModesRole),
-    Mtq(MtqRole),
+    Mtq(Box<MtqRole>),
     Wheel(Box<WheelReplay>),
 }
 
@@ -576,7 +576,7 @@ impl<'s> Replayer<'s> {
         let node = match node {
             NodeSel::Ads => NodeState::Ads(Box::new(AdsRole::new(scenario).map_err(err)?)),
             NodeSel::Modes => NodeState::Modes(ModesRole::for_scenario(scenario).map_err(err)?),
-            NodeSel::Mtq => NodeState::Mtq(MtqRole::new(scenario).map_err(err)?),
+            NodeSel::Mtq => NodeState::Mtq(Box::new(MtqRole::new(scenario).map_err(err)?)),
             NodeSel::Wheel(name) => NodeState::Wheel(Box::new(WheelReplay {
                 name: name.clone(),
                 id: roles::wheel_spec(scenario, name).map(|s| (s.id, true)),

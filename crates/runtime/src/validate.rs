@@ -72,9 +72,9 @@ pub fn check_inertia(file: &str, field: &str, rows: &[[f64; 3]; 3]) -> Result<()
         return Err(bad(file, field, "expected finite entries".into()));
     }
     let scale = rows.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
-    for i in 0..3 {
-        for j in 0..i {
-            if (rows[i][j] - rows[j][i]).abs() > 1e-9 * scale {
+    for (i, row) in rows.iter().enumerate() {
+        for (j, other) in rows.iter().enumerate().take(i) {
+            if (row[j] - other[i]).abs() > 1e-9 * scale {
                 return Err(bad(
                     file,
                     field,
