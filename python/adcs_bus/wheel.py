@@ -101,6 +101,8 @@ def _parse(argv):
     p.add_argument("--wheel", required=True)
     p.add_argument("--axis")
     p.add_argument("--id", type=int)
+    # The run's watchdog [s]: how long an input may be late before the node gives up.
+    p.add_argument("--watchdog-s", type=float, default=STEP_TIMEOUT_S)
     return p.parse_args(argv)
 
 
@@ -155,13 +157,13 @@ def _run(args, law_fn):
     status.wait_for_subscribers(m.WHEEL_PUBLISHER_SUBSCRIBERS["WheelStatus"], STARTUP_TIMEOUT_S)
     removed = end < config.steps
     for k in range(start, end):
-        modes.wait_for_arrival(k, STEP_TIMEOUT_S)
+        modes.wait_for_arrival(k, args.watchdog_s)
         if k > start and removes(read_membership(membership, k), config.id):
             removed = True
             break
-        att = attitude.wait_for_step(k, STEP_TIMEOUT_S)
-        tlm = telemetry.wait_for_step(k, STEP_TIMEOUT_S)
-        mode = modes.wait_for_step(k, STEP_TIMEOUT_S)
+        att = attitude.wait_for_step(k, args.watchdog_s)
+        tlm = telemetry.wait_for_step(k, args.watchdog_s)
+        mode = modes.wait_for_step(k, args.watchdog_s)
         torque = float(law_fn(att, tlm, mode, wheel))
         h = momentum_of(tlm, config.id)
         # Command before status: the mtq's dipole then follows every command of the step.
