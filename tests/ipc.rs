@@ -12,6 +12,18 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+/// The SIGINT test runs alone (write lock), the others side by side (read locks): beside five
+/// other ipc runs on two loaded cores its interrupted ipc run was seen not to stop within its
+/// limit (2 of 3 full test runs), while it passes alone under the same load. Cause not found yet
+/// (issue 17 stays open).
+static ALONE: std::sync::RwLock<()> = std::sync::RwLock::new(());
+
+fn beside_others() -> std::sync::RwLockReadGuard<'static, ()> {
+    ALONE
+        .read()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
 /// `adcs` as a command still to be configured (spawned in the background by some tests).
 fn adcs(args: &[&str]) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_adcs"));
@@ -93,6 +105,7 @@ fn shm_left_by(pid: u32) -> Vec<String> {
 
 #[test]
 fn default_scenario_over_ipc_is_bit_identical_to_inproc() {
+    let _shared = beside_others();
     let dir = out_dir("default");
     let scenario = shortened("roll30.toml", 300.0, &dir);
     let (a, b) = (dir.join("inproc"), dir.join("ipc"));
@@ -126,6 +139,7 @@ fn default_scenario_over_ipc_is_bit_identical_to_inproc() {
 
 #[test]
 fn wheels_leave_join_and_fail_across_processes_as_in_process() {
+    let _shared = beside_others();
     let dir = out_dir("swap");
     let scenario = shortened("wheel_swap.toml", 1300.0, &dir);
     let (a, b) = (dir.join("inproc"), dir.join("ipc"));
@@ -157,6 +171,7 @@ fn wheels_leave_join_and_fail_across_processes_as_in_process() {
 /// differ from the dot-law run (the law is in effect, not silently the dot fallback).
 #[test]
 fn the_registry_law_across_processes_is_bit_identical_to_inproc_through_a_swap() {
+    let _shared = beside_others();
     let dir = out_dir("registry");
     let dot = shortened("wheel_swap.toml", 1000.0, &dir);
     let text = std::fs::read_to_string(&dot).unwrap();
@@ -210,6 +225,7 @@ fn the_registry_law_across_processes_is_bit_identical_to_inproc_through_a_swap()
 
 #[test]
 fn two_ipc_runs_at_once_do_not_collide() {
+    let _shared = beside_others();
     let dir = out_dir("parallel");
     let scenario = shortened("roll30.toml", 200.0, &dir);
     let outs: Vec<PathBuf> = (0..2).map(|i| dir.join(format!("ipc{i}"))).collect();
@@ -385,6 +401,7 @@ const SPUN_DOWN_RAD_S: f64 = 1e-3;
 
 #[test]
 fn wheels_hot_plug_leave_and_die_in_a_running_ipc_run() {
+    let _shared = beside_others();
     let dir = out_dir("hotplug");
     let scenario = shortened("roll30.toml", 300.0, &dir);
     let out = dir.join("ipc");
@@ -578,6 +595,7 @@ fn wheels_hot_plug_leave_and_die_in_a_running_ipc_run() {
 
 #[test]
 fn a_killed_node_fails_the_run_with_its_name() {
+    let _shared = beside_others();
     let dir = out_dir("crash");
     let child = adcs(&["run", "--out", &dir.to_string_lossy(), "--transport", "ipc"])
         .stdout(Stdio::piped())
@@ -625,6 +643,7 @@ fn a_killed_node_fails_the_run_with_its_name() {
 
 #[test]
 fn adcs_ps_reports_and_removes_a_dead_runs_entry() {
+    let _shared = beside_others();
     // A registry entry whose launcher is gone: the pid of a process that has exited and been
     // reaped.
     let mut gone = Command::new("true").spawn().unwrap();
@@ -715,6 +734,9 @@ const STOP_LIMIT: Duration = Duration::from_secs(20);
 
 #[test]
 fn sigint_stops_both_transports_cleanly_with_the_recording_finalised() {
+    let _alone = ALONE
+        .write()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     let dir = out_dir("sigint");
     let scenario = shortened("roll30.toml", 1200.0, &dir);
     for transport in ["inproc", "ipc"] {
@@ -785,6 +807,7 @@ fn sigint_stops_both_transports_cleanly_with_the_recording_finalised() {
 /// ipc as in process (it used to deadlock at the re-add), bit-identical.
 #[test]
 fn a_wheel_removed_and_added_again_completes_over_ipc_as_in_process() {
+    let _shared = beside_others();
     let dir = out_dir("readd");
     let base = shortened("roll30.toml", 60.0, &dir);
     let mut text = std::fs::read_to_string(&base).unwrap();
@@ -847,6 +870,7 @@ fn a_wheel_removed_and_added_again_completes_over_ipc_as_in_process() {
 /// transports, and a second run into a directory that a run is writing is refused.
 #[test]
 fn set_up_errors_agree_across_transports_and_a_busy_out_dir_is_refused() {
+    let _shared = beside_others();
     let dir = out_dir("setup");
     let base = shortened("roll30.toml", 30.0, &dir);
     // A hub inertia that is not positive definite parses but the plant refuses it at set-up.
