@@ -822,20 +822,30 @@ fn a_wheel_removed_and_added_again_completes_over_ipc_as_in_process() {
     // The same name and id again is refused by the scenario's validation (a wheel is added
     // once): both transports say so the same way, and neither hangs.
     let outs = [dir.join("inproc"), dir.join("ipc")];
-    let mut errors = Vec::new();
-    for (out, transport) in outs.iter().zip(["inproc", "ipc"]) {
-        let o = out.to_string_lossy().to_string();
-        let args = ["run", &scn, "--transport", transport, "--out", &o];
-        let mut child = adcs(&args)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let status = wait_with_limit(&mut child, Duration::from_secs(120));
-        let out = child.wait_with_output().unwrap();
-        assert_eq!(status.code(), Some(2), "{}", describe(&args, &out));
-        errors.push(String::from_utf8_lossy(&out.stderr).to_string());
+    // Runs the scenario over both transports: each one's exit code and stderr.
+    let both = || -> Vec<(Option<i32>, String)> {
+        outs.iter()
+            .zip(["inproc", "ipc"])
+            .map(|(out, transport)| {
+                let o = out.to_string_lossy().to_string();
+                let args = ["run", &scn, "--transport", transport, "--out", &o];
+                let mut child = adcs(&args)
+                    .stdout(Stdio::piped())
+                    .stderr(Stdio::piped())
+                    .spawn()
+                    .unwrap();
+                let status = wait_with_limit(&mut child, Duration::from_secs(120));
+                let out = child.wait_with_output().unwrap();
+                (status.code(), describe(&args, &out))
+            })
+            .collect()
+    };
+    let refused = both();
+    for (code, what) in &refused {
+        assert_eq!(*code, Some(2), "{what}");
     }
+    let stderr = |what: &str| what.split("--- stderr\n").nth(1).unwrap_or("").to_string();
+    let errors: Vec<String> = refused.iter().map(|(_, w)| stderr(w)).collect();
     assert!(
         errors[0].contains("duplicate wheel name `rw4`"),
         "{}",
@@ -850,17 +860,8 @@ fn a_wheel_removed_and_added_again_completes_over_ipc_as_in_process() {
             .replace("name = \"rw4\", id = 4", "name = \"rw6\", id = 6"),
     )
     .unwrap();
-    for (out, transport) in outs.iter().zip(["inproc", "ipc"]) {
-        let o = out.to_string_lossy().to_string();
-        let args = ["run", &scn, "--transport", transport, "--out", &o];
-        let mut child = adcs(&args)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .unwrap();
-        let status = wait_with_limit(&mut child, Duration::from_secs(120));
-        let out = child.wait_with_output().unwrap();
-        assert!(status.success(), "{}", describe(&args, &out));
+    for (code, what) in both() {
+        assert_eq!(code, Some(0), "{what}");
     }
     same_files(&outs[0], &outs[1], "remove rw4, add rw6");
     let _ = std::fs::remove_dir_all(&dir);
