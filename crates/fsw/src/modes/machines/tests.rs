@@ -376,6 +376,38 @@ fn the_mission_machine_rolls_for_the_scan_and_back() {
 }
 
 #[test]
+fn dynamic_control_in_scan_keeps_the_dynamic_gains_through_the_scan_only() {
+    // The pass of the test above, with `[modes] dynamic_control_in_scan = true`: the flag is
+    // then raised in every state of the mission (b20–b60, the scan included) and nowhere else.
+    let c = MachinesConfig {
+        sar: vec![SarPass {
+            utc: "2019-07-10T22:45:00Z".into(),
+            scan_duration_s: 60.0,
+        }],
+        dynamic_control_in_scan: true,
+        ..MachinesConfig::default()
+    };
+    let mut r = Rig::new(&c);
+    r.run(5, false, 0.9, ALL_DEPLOYED, 0.3, 1.0);
+    r.run(70, false, 0.9, ALL_DEPLOYED, 0.01, 1.0);
+    let mut scan_steps = 0;
+    while r.k < 3600 {
+        let m = r.run(1, false, 0.9, ALL_DEPLOYED, 0.01, 1.0);
+        let b = m.sub_states[idx::MISSION];
+        assert_eq!(
+            has(&m, FLAG_DYNAMIC_CONTROL),
+            (20..=60).contains(&b),
+            "step {}: b{b}",
+            r.k - 1
+        );
+        if b == 50 {
+            scan_steps += 1;
+        }
+    }
+    assert_eq!(scan_steps, 61);
+}
+
+#[test]
 fn bad_thresholds_are_refused_by_name() {
     let c = MachinesConfig {
         h_regulation_nms: 0.5,
