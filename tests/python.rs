@@ -111,7 +111,6 @@ fn example(py: &str, script: &str) -> String {
 }
 
 #[test]
-#[ignore = "issue 19, open: on the integrated tree the Python wheel and the Rust nodes wait for each other at step 0 (the branch passed by hand before the ipc-reliability merge); run with --ignored"]
 fn a_python_wheel_joins_roll30_bit_for_bit_and_one_ulp_is_seen() {
     let Some(py) = python() else { return };
     let dir = out_dir("py-roll30");
@@ -200,7 +199,6 @@ fn children_running(pid: u32, needle: &str) -> Vec<u32> {
 }
 
 #[test]
-#[ignore = "issue 19, open: on the integrated tree the Python wheel and the Rust nodes wait for each other at step 0 (the branch passed by hand before the ipc-reliability merge); run with --ignored"]
 fn a_killed_python_wheel_is_recorded_as_lost() {
     let Some(py) = python() else { return };
     let dir = out_dir("py-kill");

@@ -18,7 +18,12 @@ import iceoryx2 as iox
 
 from . import messages as m
 
-DEFAULT_ROOT_DIR = "/tmp/adcs-iox2"
+
+
+def default_root_dir():
+    """The per-user run directory `/tmp/adcs-<effective uid>` (Rust: `adcs_bus::user_dir`);
+    each run has its iceoryx2 root in a subdirectory named by its run id."""
+    return f"/tmp/adcs-{os.geteuid()}"
 
 
 def _value(attr):
@@ -36,15 +41,16 @@ class Terminated(BusError):
 
 class RunConfig:
     """The iceoryx2 namespace of run `run_id`: prefix `adcs_<run_id>_`, root
-    `<root_dir>/<run_id>/` (the same for every process of the run)."""
+    `<root_dir>/<run_id>/` (the same for every process of the run; `root_dir` defaults to
+    `default_root_dir()`)."""
 
-    def __init__(self, run_id, root_dir=DEFAULT_ROOT_DIR):
+    def __init__(self, run_id, root_dir=None):
         ok = 0 < len(run_id) <= 20 and all(c.isascii() and (c.isalnum() or c in "_-") for c in run_id)
         if not ok:
             raise BusError(f"invalid run id {run_id!r}: expected 1..=20 characters of [A-Za-z0-9_-]")
         self.run_id = run_id
         self.prefix = f"adcs_{run_id}_"
-        self.root_path = os.path.join(root_dir, run_id) + "/"
+        self.root_path = os.path.join(root_dir or default_root_dir(), run_id) + "/"
 
     def iceoryx_config(self):
         """Defaults (no config file) with this run's prefix and root path."""
