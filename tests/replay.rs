@@ -152,6 +152,37 @@ fn a_changed_node_fails_the_replay_with_a_readable_diff() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// Recordings made before the schemas were named the ROS 2 way (`adcs::AttitudeBus::v1`, no
+/// `type_name` channel metadata) still read: `tests/fixtures/legacy/` holds roll30 as recorded
+/// then, and every channel exports the same values as the current fixture's.
+#[test]
+fn recordings_with_the_older_schema_names_still_read() {
+    let legacy = fixture("legacy/roll30-versioned-schema-names.mcap");
+    let legacy = legacy.to_string_lossy().to_string();
+    let current = fixture("roll30.mcap").to_string_lossy().to_string();
+    let list = run(&["export", &legacy]);
+    let list = String::from_utf8_lossy(&list.stdout).to_string();
+    assert!(
+        list.contains("/attitude,adcs::AttitudeBus::v1,400\n"),
+        "{list}"
+    );
+    let topics: Vec<&str> = list
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').next())
+        .collect();
+    assert!(topics.len() > 10, "{list}");
+    for topic in topics {
+        let old = run(&["export", &legacy, "--topic", topic]).stdout;
+        let new = run(&["export", &current, "--topic", topic]).stdout;
+        assert!(!old.is_empty(), "{topic}: nothing exported");
+        assert!(
+            old == new,
+            "{topic}: the older recording exports other values"
+        );
+    }
+}
+
 #[test]
 fn export_lists_channels_and_writes_flattened_csv() {
     let mcap = fixture("roll30.mcap").to_string_lossy().to_string();
@@ -159,7 +190,7 @@ fn export_lists_channels_and_writes_flattened_csv() {
     let list = String::from_utf8_lossy(&list.stdout);
     assert!(list.starts_with("topic,schema,messages\n"), "{list}");
     assert!(
-        list.contains("/attitude,adcs::AttitudeBus::v1,400\n"),
+        list.contains("/attitude,adcs/msg/AttitudeBus,400\n"),
         "{list}"
     );
     for view in [

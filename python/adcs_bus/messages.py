@@ -45,6 +45,7 @@ class SensorFrame(ctypes.Structure):
         ("_pad2", ctypes.c_uint32),
     ]
     TYPE_NAME = "adcs::SensorFrame::v2"
+    SCHEMA_NAME = "adcs/msg/SensorFrame"
     LAYOUT = "adcs::SensorFrame::v2{step:u64;t_ns:i64;r_gci_m:[f64; 3];v_gci_m_s:[f64; 3];gyro_coarse_rad_s:[f64; 3];gyro_precise_rad_s:[f64; 3];sun_b:[f64; 3];mag_inner_t:[f64; 3];mag_outer_t:[f64; 3];star_tracker_q:[f64; 4];valid:u32;_pad:u32;battery_level:f64;status:u32;_pad2:u32;}"
     LAYOUT_HASH = 0x40804bb8f7805994
     SIZE = 240
@@ -91,6 +92,7 @@ class AttitudeBus(ctypes.Structure):
         ("_pad", ctypes.c_uint32),
     ]
     TYPE_NAME = "adcs::AttitudeBus::v1"
+    SCHEMA_NAME = "adcs/msg/AttitudeBus"
     LAYOUT = "adcs::AttitudeBus::v1{step:u64;t_ns:i64;q_est_bi:[f64; 4];omega_est_b_rad_s:[f64; 3];q_desired_bi:[f64; 4];omega_ref_b_rad_s:[f64; 3];inertia_est_kg_m2:[f64; 9];omega_n_rad_s:f64;zeta:f64;epsilon:f64;valid:u32;_pad:u32;}"
     LAYOUT_HASH = 0x66bc9ea6ec51b9a2
     SIZE = 232
@@ -118,6 +120,7 @@ class WheelTelemetry(ctypes.Structure):
         ("momentum_nms", ctypes.c_double),
     ]
     TYPE_NAME = "adcs::WheelTelemetry::v1"
+    SCHEMA_NAME = "adcs/msg/WheelTelemetry"
     LAYOUT = "adcs::WheelTelemetry::v1{step:u64;wheel_id:u32;status:u32;valid:u32;_pad:u32;speed_rad_s:f64;momentum_nms:f64;}"
     LAYOUT_HASH = 0x1e4190c322186284
     SIZE = 40
@@ -139,6 +142,7 @@ class WheelCommand(ctypes.Structure):
         ("torque_cmd_nm", ctypes.c_double),
     ]
     TYPE_NAME = "adcs::WheelCommand::v1"
+    SCHEMA_NAME = "adcs/msg/WheelCommand"
     LAYOUT = "adcs::WheelCommand::v1{step:u64;wheel_id:u32;valid:u32;torque_cmd_nm:f64;}"
     LAYOUT_HASH = 0x8f62e86eeabd52dc
     SIZE = 24
@@ -161,6 +165,7 @@ class WheelStatus(ctypes.Structure):
         ("axis_b", ctypes.c_double * 3),
     ]
     TYPE_NAME = "adcs::WheelStatus::v1"
+    SCHEMA_NAME = "adcs/msg/WheelStatus"
     LAYOUT = "adcs::WheelStatus::v1{step:u64;wheel_id:u32;valid:u32;momentum_nms:f64;axis_b:[f64; 3];}"
     LAYOUT_HASH = 0xf58f290a695c8880
     SIZE = 48
@@ -189,6 +194,7 @@ class WheelAnnounce(ctypes.Structure):
         ("_pad", ctypes.c_uint32),
     ]
     TYPE_NAME = "adcs::WheelAnnounce::v1"
+    SCHEMA_NAME = "adcs/msg/WheelAnnounce"
     LAYOUT = "adcs::WheelAnnounce::v1{step:u64;requested_step:u64;wheel_id:u32;action:u32;name:[u8; 24];axis_b:[f64; 3];spin_inertia_kg_m2:f64;max_torque_nm:f64;max_momentum_nms:f64;valid:u32;_pad:u32;}"
     LAYOUT_HASH = 0x4547a36e51cf222e
     SIZE = 104
@@ -210,6 +216,7 @@ class DipoleCommand(ctypes.Structure):
         ("valid", ctypes.c_uint32),
     ]
     TYPE_NAME = "adcs::DipoleCommand::v1"
+    SCHEMA_NAME = "adcs/msg/DipoleCommand"
     LAYOUT = "adcs::DipoleCommand::v1{step:u64;dipole_am2:[f64; 3];active:u32;valid:u32;}"
     LAYOUT_HASH = 0x47c2708708a488ee
     SIZE = 40
@@ -236,6 +243,7 @@ class ModeState(ctypes.Structure):
         ("attitude_command_rad", ctypes.c_double * 3),
     ]
     TYPE_NAME = "adcs::ModeState::v2"
+    SCHEMA_NAME = "adcs/msg/ModeState"
     LAYOUT = "adcs::ModeState::v2{step:u64;main_mode:u32;flags:u32;sub_states:[u32; 8];transitions:u32;fired:u32;valid:u32;_pad:u32;attitude_command_rad:[f64; 3];}"
     LAYOUT_HASH = 0xb0f0e9314b2ba354
     SIZE = 88
@@ -272,6 +280,7 @@ class Truth(ctypes.Structure):
         ("_pad", ctypes.c_uint32),
     ]
     TYPE_NAME = "adcs::Truth::v1"
+    SCHEMA_NAME = "adcs/msg/Truth"
     LAYOUT = "adcs::Truth::v1{step:u64;t_ns:i64;q_true_bi:[f64; 4];omega_true_b_rad_s:[f64; 3];r_gci_m:[f64; 3];v_gci_m_s:[f64; 3];b_true_b_t:[f64; 3];sun_true_b:[f64; 3];torque_gg_b_nm:[f64; 3];torque_aero_b_nm:[f64; 3];torque_mtq_b_nm:[f64; 3];h_total_i_nms:[f64; 3];wheel_speeds_rad_s:[f64; 16];wheel_ids:[u32; 16];eclipse:u32;n_wheels:u32;valid:u32;_pad:u32;}"
     LAYOUT_HASH = 0xff105fdb741126da
     SIZE = 472
@@ -295,6 +304,7 @@ class Membership(ctypes.Structure):
         ("_pad", ctypes.c_uint32),
     ]
     TYPE_NAME = "adcs::Membership::v1"
+    SCHEMA_NAME = "adcs/msg/Membership"
     LAYOUT = "adcs::Membership::v1{step:u64;wheel_id:u32;change:u32;name:[u8; 24];valid:u32;_pad:u32;}"
     LAYOUT_HASH = 0x7ab45218fc1d3b44
     SIZE = 48

@@ -59,10 +59,12 @@ fn ctype(rust: &str) -> Result<String, Failure> {
     }
 }
 
-/// `(Rust struct name, type name, layout text, layout hash, size)` of one message.
+/// `(Rust struct name, type name, recorded schema name, layout text, layout hash, size)` of one
+/// message.
 struct MessageInfo {
     rust_name: &'static str,
     type_name: &'static str,
+    schema_name: &'static str,
     layout: &'static str,
     layout_hash: u64,
     size: usize,
@@ -72,6 +74,7 @@ fn info<T: BusMessage>(rust_name: &'static str) -> MessageInfo {
     MessageInfo {
         rust_name,
         type_name: T::TYPE_NAME,
+        schema_name: T::SCHEMA_NAME,
         layout: T::LAYOUT,
         layout_hash: T::LAYOUT_HASH,
         size: core::mem::size_of::<T>(),
@@ -225,6 +228,7 @@ pub fn python_module() -> Result<String, Failure> {
         }
         let _ = writeln!(s, "    ]");
         let _ = writeln!(s, "    TYPE_NAME = {:?}", msg.type_name);
+        let _ = writeln!(s, "    SCHEMA_NAME = {:?}", msg.schema_name);
         let _ = writeln!(s, "    LAYOUT = {:?}", msg.layout);
         let _ = writeln!(s, "    LAYOUT_HASH = 0x{:016x}", msg.layout_hash);
         let _ = writeln!(s, "    SIZE = {}", msg.size);

@@ -86,6 +86,10 @@ pub const fn fnv1a64(bytes: &[u8]) -> u64 {
 pub trait BusMessage: Copy + fmt::Debug + Send + 'static {
     /// Versioned type name, e.g. `"adcs::AttitudeBus::v1"` (also the iceoryx2 type name).
     const TYPE_NAME: &'static str;
+    /// ROS 2 type name of the recorded schema, `adcs/msg/<Type>` (`package/msg/Type`, what
+    /// ROS 2 tools such as `mcap-ros2-support` accept); the version lives in the channel
+    /// metadata (`type_name` = [`BusMessage::TYPE_NAME`]) and in the schema text itself.
+    const SCHEMA_NAME: &'static str;
     /// The text the layout hash is computed from: type name and every field name and type, in order.
     const LAYOUT: &'static str;
     /// FNV-1a 64 of [`BusMessage::LAYOUT`].
@@ -121,6 +125,7 @@ macro_rules! bus_message {
 
         impl BusMessage for $name {
             const TYPE_NAME: &'static str = $type_name;
+            const SCHEMA_NAME: &'static str = concat!("adcs/msg/", stringify!($name));
             const LAYOUT: &'static str =
                 concat!($type_name, "{", $( stringify!($field), ":", stringify!($ty), ";", )* "}");
             const LAYOUT_HASH: u64 = fnv1a64(Self::LAYOUT.as_bytes());

@@ -62,6 +62,12 @@ pub const LONG_RUN_S: f64 = views::LONG_RUN_S;
 pub const LONG_RUN_BUS_PERIOD_S: f64 = 10.0;
 /// Metadata key (record `run`) of the number of steps between two recorded bus-message steps.
 pub const META_BUS_EVERY_STEPS: &str = "bus_every_steps";
+/// Channel metadata key of a bus channel's layout hash (16 lower-case hex digits).
+pub const LAYOUT_HASH_KEY: &str = "layout_hash";
+/// Channel metadata key of a bus channel's versioned type name (`adcs::Truth::v1`); the schema
+/// is named the ROS 2 way (`adcs/msg/Truth`). Recordings made before this key existed name the
+/// schema by the versioned type name and have no key.
+pub const TYPE_NAME_KEY: &str = "type_name";
 
 /// `[recording]` of a scenario: how often the recorder writes.
 ///
@@ -468,11 +474,12 @@ impl Recorder {
         msg.encode_cdr(&mut buf);
         let result = self.write_encoded(
             topic,
-            (T::TYPE_NAME, "ros2msg", "cdr"),
+            (T::SCHEMA_NAME, "ros2msg", "cdr"),
             || T::ros2msg().into_bytes(),
             || {
                 let mut meta = BTreeMap::new();
-                meta.insert("layout_hash".into(), format!("{:016x}", T::LAYOUT_HASH));
+                meta.insert(LAYOUT_HASH_KEY.into(), format!("{:016x}", T::LAYOUT_HASH));
+                meta.insert(TYPE_NAME_KEY.into(), T::TYPE_NAME.into());
                 meta
             },
             t_ns,
@@ -668,7 +675,8 @@ mod tests {
             ),
             ("cdr", "ros2msg")
         );
-        assert_eq!(info.schema, WheelCommand::TYPE_NAME);
+        assert_eq!(info.schema, WheelCommand::SCHEMA_NAME);
+        assert_eq!(info.schema, "adcs/msg/WheelCommand");
         assert_eq!(info.count, 3);
         let steps = back.by_step();
         for (k, (sensors, truth, command)) in sent.iter().enumerate() {

@@ -64,7 +64,7 @@ pub const META_SEED: &str = "seed";
 /// One channel of a recording.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TopicInfo {
-    /// Schema name (e.g. `adcs::AttitudeBus::v1`).
+    /// Schema name (e.g. `adcs/msg/AttitudeBus`; `adcs::AttitudeBus::v1` in older recordings).
     pub schema: String,
     /// Schema encoding (`jsonschema`).
     pub schema_encoding: String,
@@ -243,7 +243,7 @@ fn cdr_value<T: CdrMessage + Serialize>(
     channel: &mcap::Channel<'_>,
     data: &[u8],
 ) -> Result<Value, String> {
-    if let Some(hash) = channel.metadata.get("layout_hash")
+    if let Some(hash) = channel.metadata.get(crate::recorder::LAYOUT_HASH_KEY)
         && *hash != format!("{:016x}", T::LAYOUT_HASH)
     {
         return Err(format!(
@@ -256,10 +256,19 @@ fn cdr_value<T: CdrMessage + Serialize>(
     serde_json::to_value(msg).map_err(|e| e.to_string())
 }
 
+/// The versioned type name of a recorded bus channel (`adcs::Truth::v1`): the channel metadata's
+/// [`crate::recorder::TYPE_NAME_KEY`], or, in recordings made before it, the schema name.
+pub fn bus_type_name<'a>(channel: &'a mcap::Channel<'_>) -> &'a str {
+    match channel.metadata.get(crate::recorder::TYPE_NAME_KEY) {
+        Some(name) => name.as_str(),
+        None => channel.schema.as_ref().map_or("", |s| s.name.as_str()),
+    }
+}
+
 /// A recorded message as the JSON value of its fields: `json` messages parsed (the views, the
 /// node log, and the bus messages of recordings made before CDR), `cdr` bus messages decoded by
-/// their schema name (the message's versioned type name). `Ok(None)`: an encoding or a CDR
-/// schema this build does not know, skipped.
+/// their versioned type name ([`bus_type_name`]). `Ok(None)`: an encoding or a CDR type this
+/// build does not know, skipped.
 ///
 /// # Errors
 /// A message that does not decode, or a CDR channel whose layout hash differs from this build's.
@@ -269,8 +278,7 @@ pub fn message_value(channel: &mcap::Channel<'_>, data: &[u8]) -> Result<Option<
             .map(Some)
             .map_err(|e| format!("not JSON: {e}")),
         "cdr" => {
-            let name = channel.schema.as_ref().map_or("", |s| s.name.as_str());
-            let value = match name {
+            let value = match bus_type_name(channel) {
                 SensorFrame::TYPE_NAME => cdr_value::<SensorFrame>(channel, data),
                 AttitudeBus::TYPE_NAME => cdr_value::<AttitudeBus>(channel, data),
                 WheelTelemetry::TYPE_NAME => cdr_value::<WheelTelemetry>(channel, data),
