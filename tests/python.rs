@@ -15,6 +15,7 @@
 mod common;
 
 use common::{adcs, describe, out_dir, run};
+use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -46,11 +47,17 @@ fn the_committed_python_schema_is_current() {
 
 /// The interpreter, or `None` (skip) when there is none and CI does not require one.
 fn python() -> Option<String> {
+    python_with("iceoryx2")
+}
+
+/// The interpreter if it imports `modules` (comma-separated), or `None` (skip) when it does not
+/// and CI does not require it.
+fn python_with(modules: &str) -> Option<String> {
     let required = std::env::var("ADCS_REQUIRE_PYTHON").is_ok_and(|v| !v.is_empty() && v != "0");
     let py = std::env::var("ADCS_PYTHON").ok().filter(|p| !p.is_empty());
     let usable = py.as_ref().is_some_and(|p| {
         Command::new(p)
-            .args(["-c", "import iceoryx2"])
+            .args(["-c", &format!("import {modules}")])
             .status()
             .is_ok_and(|s| s.success())
     });
@@ -58,12 +65,15 @@ fn python() -> Option<String> {
         return py;
     }
     if required {
-        panic!("ADCS_REQUIRE_PYTHON is set but $ADCS_PYTHON ({py:?}) cannot import iceoryx2");
+        panic!("ADCS_REQUIRE_PYTHON is set but $ADCS_PYTHON ({py:?}) cannot import {modules}");
     }
     let _ = std::io::Write::write_all(
         &mut std::io::stderr(),
-        b"\n\n!!!!! SKIPPED tests/python.rs: no $ADCS_PYTHON with iceoryx2 (`.ci/run` makes \
-          target/py-venv). Set ADCS_REQUIRE_PYTHON=1 to fail instead.\n\n",
+        format!(
+            "\n\n!!!!! SKIPPED a test of tests/python.rs: no $ADCS_PYTHON that imports {modules} \
+             (`.ci/run` makes target/py-venv). Set ADCS_REQUIRE_PYTHON=1 to fail instead.\n\n"
+        )
+        .as_bytes(),
     );
     None
 }
@@ -204,7 +214,24 @@ fn a_killed_python_wheel_is_recorded_as_lost() {
     let dir = out_dir("py-kill");
     let scenario = roll30(600.0, &dir);
     let out = dir.join("ipc");
-    let exec = format!("rw4={}", example(&py, "wheel_node.py"));
+    // The example's law, leaving a mark once it has flown step 50: the wheel is killed
+    // mid-run, never during start-up (a wheel that dies before step 0 fails the run).
+    let marker = dir.join("flying");
+    let wrapper = dir.join("marked_node.py");
+    std::fs::write(
+        &wrapper,
+        format!(
+            "import sys\nsys.path.insert(0, {:?})\nimport wheel_node\n\
+             from adcs_bus.wheel import run_wheel\n\
+             def law(att, *rest):\n    if att.step == 50:\n        open({:?}, 'w').close()\n\
+             \x20   return wheel_node.dot_law(att, *rest)\n\
+             sys.exit(run_wheel(law))\n",
+            repo().join("examples/python").display().to_string(),
+            marker.display().to_string()
+        ),
+    )
+    .unwrap();
+    let exec = format!("rw4=exec {py} {}", wrapper.display());
     // Paced, so the wheel is surely still running when it is killed.
     let args = [
         "run",
@@ -221,17 +248,16 @@ fn a_killed_python_wheel_is_recorded_as_lost() {
     let child = adcs_py(&args).spawn().unwrap();
     let pid = child.id();
     let start = Instant::now();
-    let victim = loop {
-        if let Some(p) = children_running(pid, "wheel_node.py").first() {
-            break *p;
-        }
+    while !marker.exists() {
         assert!(
             start.elapsed() < Duration::from_secs(60),
-            "the Python wheel never started"
+            "the Python wheel never reached step 50"
         );
         std::thread::sleep(Duration::from_millis(20));
-    };
-    std::thread::sleep(Duration::from_millis(1000));
+    }
+    let victim = *children_running(pid, "marked_node.py")
+        .first()
+        .expect("the Python wheel's process");
     assert!(
         Command::new("kill")
             .args(["-KILL", &victim.to_string()])
@@ -280,4 +306,137 @@ fn a_wheel_exec_for_an_unknown_wheel_is_bad_input() {
     let args = ["run", "--wheel-exec", "rw1=true", "--out", "/nonexistent/x"];
     let o = adcs(&args);
     assert_eq!(o.status.code(), Some(2), "{}", describe(&args, &o));
+}
+
+/// Compares, in Python, every CDR channel of a recording as `examples/python/read_recording.py`
+/// loads it (the MCAP project's `mcap-ros2-support` decoding the `adcs/msg/*` schemas stored in
+/// the file) with `adcs export --topic` of the same channel: every message, every field, every
+/// bit (floats by `float.hex`). Prints `ok CHANNELS MESSAGES`.
+const COMPARE_WITH_EXPORT: &str = r#"
+import importlib.util, json, math, os, sys
+spec = importlib.util.spec_from_file_location("read_recording", sys.argv[1])
+rr = importlib.util.module_from_spec(spec); spec.loader.exec_module(rr)
+mcap_path, export_dir = sys.argv[2], sys.argv[3]
+topics = [l.strip() for l in open(os.path.join(export_dir, "topics.txt")) if l.strip()]
+run = rr.load(mcap_path)
+if sorted(run) != sorted(topics):
+    sys.exit(f"channels: python {sorted(run)} != adcs export {sorted(topics)}")
+def same(a, b):
+    if isinstance(b, list):
+        return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b))
+    if b is None:  # serde_json writes NaN as null
+        return isinstance(a, float) and math.isnan(a)
+    if isinstance(b, float) or isinstance(a, float):
+        return float(a).hex() == float(b).hex()
+    return int(a) == int(b)
+n = 0
+for topic in topics:
+    rows = [json.loads(l) for l in open(os.path.join(export_dir, topic.strip("/").replace("/", "_") + ".jsonl"))]
+    fields = run[topic]
+    if len(fields["step"]) != len(rows):
+        sys.exit(f"{topic}: python {len(fields['step'])} messages, adcs export {len(rows)}")
+    for i, row in enumerate(rows):
+        for key, want in row.items():
+            got = fields[key.lstrip("_")][i].tolist()
+            if not same(got, want):
+                sys.exit(f"{topic} message {i} field {key}: python {got!r}, adcs export {want!r}")
+        n += 1
+print(f"ok {len(topics)} {n}")
+"#;
+
+#[test]
+fn python_reads_every_bus_channel_of_the_fixtures_as_adcs_export_does() {
+    let Some(py) = python_with("mcap, mcap_ros2, numpy") else {
+        return;
+    };
+    let dir = out_dir("py-read");
+    std::fs::create_dir_all(&dir).unwrap();
+    let script = dir.join("compare.py");
+    std::fs::write(&script, COMPARE_WITH_EXPORT).unwrap();
+    // roll30: four wheels; wheel_removal: a membership channel and a wheel that leaves.
+    for name in ["roll30", "wheel_removal"] {
+        let mcap = repo().join("tests/fixtures").join(format!("{name}.mcap"));
+        let mcap = mcap.to_string_lossy().to_string();
+        let export_dir = dir.join(name);
+        std::fs::create_dir_all(&export_dir).unwrap();
+        let list = String::from_utf8(run(&["export", &mcap]).stdout).unwrap();
+        let mut topics = String::new();
+        for line in list.lines().skip(1) {
+            let mut cols = line.split(',');
+            let (Some(topic), Some(schema)) = (cols.next(), cols.next()) else {
+                continue;
+            };
+            if !schema.starts_with("adcs/msg/") {
+                continue; // the JSON views and node log
+            }
+            let jsonl = run(&["export", &mcap, "--topic", topic]).stdout;
+            let file = format!("{}.jsonl", topic.trim_matches('/').replace('/', "_"));
+            std::fs::write(export_dir.join(file), jsonl).unwrap();
+            let _ = writeln!(topics, "{topic}");
+        }
+        std::fs::write(export_dir.join("topics.txt"), &topics).unwrap();
+        let out = Command::new(&py)
+            .arg(&script)
+            .arg(repo().join("examples/python/read_recording.py"))
+            .arg(&mcap)
+            .arg(&export_dir)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "{name}: {}{}",
+            stdout,
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let counts: Vec<usize> = stdout
+            .trim()
+            .strip_prefix("ok ")
+            .unwrap_or_default()
+            .split(' ')
+            .filter_map(|x| x.parse().ok())
+            .collect();
+        let channels = topics.lines().count();
+        assert!(channels >= 15, "{name}: only {channels} bus channels");
+        assert_eq!(counts.first(), Some(&channels), "{name}: {stdout}");
+        assert!(
+            counts.get(1).is_some_and(|n| *n > 400 * 10),
+            "{name}: {stdout}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A wheel command that cannot start (here it exits at once) fails the run within seconds,
+/// naming the wheel first, instead of the other nodes waiting for its ports until the watchdog.
+#[test]
+fn a_wheel_that_cannot_start_fails_the_run_at_once_naming_it() {
+    let dir = out_dir("py-nostart");
+    let scenario = roll30(300.0, &dir);
+    let out = dir.join("ipc");
+    let args = [
+        "run",
+        &scenario,
+        "--out",
+        &out.to_string_lossy(),
+        "--transport",
+        "ipc",
+        "--watchdog-s",
+        "60",
+        "--wheel-exec",
+        "rw4=echo this wheel does not start >&2; exit 7",
+    ];
+    let start = Instant::now();
+    let o = adcs(&args);
+    let took = start.elapsed();
+    assert_eq!(o.status.code(), Some(1), "{}", describe(&args, &o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let first = err.lines().find(|l| l.starts_with("error:")).unwrap_or("");
+    assert!(
+        first.contains("node wheel-rw4") && first.contains("before the run completed step 0"),
+        "{err}"
+    );
+    assert!(err.contains("this wheel does not start"), "{err}");
+    assert!(took < Duration::from_secs(30), "took {took:?}: {err}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

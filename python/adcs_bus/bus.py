@@ -18,6 +18,10 @@ import iceoryx2 as iox
 
 from . import messages as m
 
+# iceoryx2 warns on every process that it uses its default config (no file): that is the
+# protocol (docs/bus-protocol.md), not a problem. Errors still show; `IOX2_LOG_LEVEL` overrides.
+iox.set_log_level_from_env_or(iox.LogLevel.Error)
+
 
 
 def default_root_dir():

@@ -624,6 +624,10 @@ mod ipc {
         failures: Vec<(u8, String)>,
         /// Wheel nodes that died or failed while the run went on without them.
         wheel_losses: Vec<String>,
+        /// Step 0 has completed: every node has passed its start-up barriers. A wheel that
+        /// dies before that fails the run (named first) instead of being lost: the others'
+        /// barriers count its ports and would wait for it until the watchdog.
+        started: bool,
         /// Wheel name → command started instead of `adcs-wheel` (`--wheel-exec`, `--exec`).
         wheel_exec: std::collections::BTreeMap<String, String>,
     }
@@ -714,10 +718,19 @@ mod ipc {
                             n.child.id(),
                             describe(&status)
                         );
-                        if n.wheel && !terminated {
+                        if n.wheel && !terminated && self.started {
                             // A wheel may die: the run goes on, its rotor unpowered.
                             eprintln!("adcs: warning: {text}; the run continues without it");
                             self.wheel_losses.push(text);
+                        } else if n.wheel && !terminated {
+                            self.failures.push((
+                                0,
+                                format!(
+                                    "{text} before the run completed step 0 (a wheel that \
+                                     cannot start fails the run: check its command and its \
+                                     messages above)"
+                                ),
+                            ));
                         } else {
                             self.failures.push((rank, text));
                         }
@@ -936,6 +949,7 @@ mod ipc {
             nodes: Vec::new(),
             failures: Vec::new(),
             wheel_losses: Vec::new(),
+            started: false,
             wheel_exec: l.wheel_exec.clone(),
         };
         let start = Instant::now();
@@ -1378,6 +1392,8 @@ mod ipc {
             if a_child_ended() && children.check(false) {
                 return Err(format!("a node failed at step {k}"));
             }
+            // The plant has begun step k ≥ 1: step 0 is done, every barrier passed.
+            children.started |= k >= 1;
             last_progress = Instant::now();
             line.update(k);
         }
