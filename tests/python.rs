@@ -440,3 +440,102 @@ fn a_wheel_that_cannot_start_fails_the_run_at_once_naming_it() {
     assert!(took < Duration::from_secs(30), "took {took:?}: {err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A monitor on the taps prints the live attitude error of a paced run; a second monitor,
+/// stopped (SIGSTOP) for the whole run, cannot hold it back: the run ends in time and its
+/// `run.mcap` is byte-identical to the in-process run's.
+#[test]
+fn monitors_watch_a_live_run_and_a_stopped_one_cannot_hold_it_back() {
+    let Some(py) = python() else { return };
+    let dir = out_dir("py-monitor");
+    let scenario = roll30(300.0, &dir);
+    let (a, b) = (dir.join("inproc"), dir.join("ipc"));
+    run(&["run", &scenario, "--out", &a.to_string_lossy()]);
+    let args = [
+        "run",
+        &scenario,
+        "--out",
+        &b.to_string_lossy(),
+        "--transport",
+        "ipc",
+        "--speed",
+        "60",
+    ];
+    let launcher = adcs_py(&args).spawn().unwrap();
+    let monitor = |every: &str| {
+        Command::new(&py)
+            .arg(repo().join("examples/python/monitor.py"))
+            .args([
+                "--out",
+                &b.to_string_lossy(),
+                "--wait-s",
+                "30",
+                "--every-s",
+                every,
+            ])
+            .env("PYTHONPATH", repo().join("python"))
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let watcher = monitor("30");
+    let mut frozen = monitor("1");
+    // Freeze the second monitor once it reads the taps (its first line), for the rest of the run.
+    let mut first = String::new();
+    {
+        use std::io::BufRead;
+        let out = frozen.stdout.take().unwrap();
+        let mut lines = std::io::BufReader::new(out);
+        while !first.contains("pointing error") {
+            first.clear();
+            if lines.read_line(&mut first).unwrap_or(0) == 0 {
+                break;
+            }
+        }
+        std::mem::forget(lines); // keep the pipe open: the frozen monitor must not die of SIGPIPE
+    }
+    assert!(
+        first.contains("pointing error"),
+        "the second monitor never read the taps"
+    );
+    let signal = |sig: &str, pid: u32| {
+        Command::new("kill")
+            .args([sig, &pid.to_string()])
+            .status()
+            .unwrap()
+            .success()
+    };
+    assert!(signal("-STOP", frozen.id()));
+    let start = Instant::now();
+    let o = launcher.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", describe(&args, &o));
+    assert!(
+        start.elapsed() < Duration::from_secs(60),
+        "the run took {:?} beside a stopped monitor",
+        start.elapsed()
+    );
+    assert!(signal("-CONT", frozen.id()));
+    let w = watcher.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&w.stdout);
+    assert!(
+        w.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&w.stderr)
+    );
+    let lines: Vec<&str> = text
+        .lines()
+        .filter(|l| l.contains("pointing error"))
+        .collect();
+    assert!(lines.len() >= 3, "{text}");
+    assert!(frozen.wait().unwrap().success());
+    let (x, y) = (
+        std::fs::read(a.join("run.mcap")).unwrap(),
+        std::fs::read(b.join("run.mcap")).unwrap(),
+    );
+    assert!(
+        !x.is_empty() && x == y,
+        "the monitored ipc run differs from the in-process run"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -119,7 +119,7 @@ class BusNode:
                 .history_size(spec.history_size)
                 .subscriber_max_buffer_size(spec.subscriber_buffer_size)
                 .subscriber_max_borrowed_samples(m.SUBSCRIBER_MAX_BORROWED_SAMPLES)
-                .enable_safe_overflow(False)
+                .enable_safe_overflow(spec.safe_overflow)
                 .open_or_create_with_attributes(verifier)
             )
         except Exception as e:
@@ -170,6 +170,17 @@ class BusNode:
         sub = factory.subscriber_builder().name(port).buffer_size(spec.subscriber_buffer_size).create()
         listener = events.listener_builder().name(port).create() if woken else None
         return Subscriber(self, factory, events, sub, listener, name, spec.message)
+
+
+    def tap_subscriber(self, service):
+        """A polled subscriber on the monitor tap of `service` (a key of `messages.TAPS`): it
+        may miss samples (the tap overflows safely) and never holds the run back."""
+        spec = m.TAPS[service]
+        factory = self._open_pubsub(spec, spec.name_pattern)
+        events = self._open_event(spec, spec.name_pattern)
+        port = iox.PortName.new(self.name)
+        sub = factory.subscriber_builder().name(port).buffer_size(spec.subscriber_buffer_size).create()
+        return Subscriber(self, factory, events, sub, None, spec.name_pattern, spec.message)
 
 
 class Publisher:

@@ -344,7 +344,8 @@ class ServiceSpec:
     """One row of the service table (`adcs_messages::SERVICES`)."""
 
     def __init__(self, name_pattern, per_wheel, message, max_publishers, max_subscribers,
-                 max_nodes, history_size, subscriber_buffer_size, max_notifiers, max_listeners):
+                 max_nodes, history_size, subscriber_buffer_size, max_notifiers, max_listeners,
+                 safe_overflow=False):
         self.name_pattern = name_pattern
         self.per_wheel = per_wheel
         self.message = message
@@ -355,6 +356,7 @@ class ServiceSpec:
         self.subscriber_buffer_size = subscriber_buffer_size
         self.max_notifiers = max_notifiers
         self.max_listeners = max_listeners
+        self.safe_overflow = safe_overflow
 
     def name(self, wheel_id=None):
         """The iceoryx2 service name (per-wheel services need `wheel_id`)."""
@@ -365,16 +367,29 @@ class ServiceSpec:
 
 
 SERVICES = {
-    "Sensors": ServiceSpec("adcs/sensors", False, SensorFrame, max_publishers=2, max_subscribers=8, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=2, max_listeners=8),
-    "Attitude": ServiceSpec("adcs/attitude", False, AttitudeBus, max_publishers=2, max_subscribers=24, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=2, max_listeners=24),
-    "WheelTelemetry": ServiceSpec("adcs/wheel/{id}/telemetry", True, WheelTelemetry, max_publishers=2, max_subscribers=4, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=2, max_listeners=4),
-    "WheelCommand": ServiceSpec("adcs/wheel/{id}/command", True, WheelCommand, max_publishers=2, max_subscribers=4, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=2, max_listeners=4),
-    "WheelStatus": ServiceSpec("adcs/wheel_status", False, WheelStatus, max_publishers=18, max_subscribers=20, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=18, max_listeners=20),
-    "WheelAnnounce": ServiceSpec("adcs/wheel_announce", False, WheelAnnounce, max_publishers=18, max_subscribers=4, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=18, max_listeners=4),
-    "Dipole": ServiceSpec("adcs/dipole", False, DipoleCommand, max_publishers=2, max_subscribers=4, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=2, max_listeners=4),
-    "Modes": ServiceSpec("adcs/modes", False, ModeState, max_publishers=2, max_subscribers=24, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=2, max_listeners=24),
-    "Truth": ServiceSpec("adcs/truth", False, Truth, max_publishers=2, max_subscribers=4, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=2, max_listeners=4),
-    "Membership": ServiceSpec("adcs/membership", False, Membership, max_publishers=2, max_subscribers=24, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=2, max_listeners=24),
+    "Sensors": ServiceSpec("adcs/sensors", False, SensorFrame, max_publishers=2, max_subscribers=8, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=2, max_listeners=8, safe_overflow=False),
+    "Attitude": ServiceSpec("adcs/attitude", False, AttitudeBus, max_publishers=2, max_subscribers=24, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=2, max_listeners=24, safe_overflow=False),
+    "WheelTelemetry": ServiceSpec("adcs/wheel/{id}/telemetry", True, WheelTelemetry, max_publishers=2, max_subscribers=4, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=2, max_listeners=4, safe_overflow=False),
+    "WheelCommand": ServiceSpec("adcs/wheel/{id}/command", True, WheelCommand, max_publishers=2, max_subscribers=4, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=2, max_listeners=4, safe_overflow=False),
+    "WheelStatus": ServiceSpec("adcs/wheel_status", False, WheelStatus, max_publishers=18, max_subscribers=20, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=18, max_listeners=20, safe_overflow=False),
+    "WheelAnnounce": ServiceSpec("adcs/wheel_announce", False, WheelAnnounce, max_publishers=18, max_subscribers=4, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=18, max_listeners=4, safe_overflow=False),
+    "Dipole": ServiceSpec("adcs/dipole", False, DipoleCommand, max_publishers=2, max_subscribers=4, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=2, max_listeners=4, safe_overflow=False),
+    "Modes": ServiceSpec("adcs/modes", False, ModeState, max_publishers=2, max_subscribers=24, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=2, max_listeners=24, safe_overflow=False),
+    "Truth": ServiceSpec("adcs/truth", False, Truth, max_publishers=2, max_subscribers=4, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=2, max_listeners=4, safe_overflow=False),
+    "Membership": ServiceSpec("adcs/membership", False, Membership, max_publishers=2, max_subscribers=24, max_nodes=40, history_size=0, subscriber_buffer_size=64, max_notifiers=2, max_listeners=24, safe_overflow=False),
+}
+
+
+# The monitor taps (adcs_messages::TAPS): read-only copies the recorder publishes,
+# with safe overflow; a monitor reads them and can never hold the run back.
+TAPS = {
+    "Sensors": ServiceSpec("adcs/tap/sensors", False, SensorFrame, max_publishers=2, max_subscribers=8, max_nodes=40, history_size=1, subscriber_buffer_size=16, max_notifiers=2, max_listeners=8, safe_overflow=True),
+    "Truth": ServiceSpec("adcs/tap/truth", False, Truth, max_publishers=2, max_subscribers=8, max_nodes=40, history_size=1, subscriber_buffer_size=16, max_notifiers=2, max_listeners=8, safe_overflow=True),
+    "Attitude": ServiceSpec("adcs/tap/attitude", False, AttitudeBus, max_publishers=2, max_subscribers=8, max_nodes=40, history_size=1, subscriber_buffer_size=16, max_notifiers=2, max_listeners=8, safe_overflow=True),
+    "Modes": ServiceSpec("adcs/tap/modes", False, ModeState, max_publishers=2, max_subscribers=8, max_nodes=40, history_size=1, subscriber_buffer_size=16, max_notifiers=2, max_listeners=8, safe_overflow=True),
+    "WheelStatus": ServiceSpec("adcs/tap/wheel_status", False, WheelStatus, max_publishers=2, max_subscribers=8, max_nodes=40, history_size=1, subscriber_buffer_size=16, max_notifiers=2, max_listeners=8, safe_overflow=True),
+    "Dipole": ServiceSpec("adcs/tap/dipole", False, DipoleCommand, max_publishers=2, max_subscribers=8, max_nodes=40, history_size=1, subscriber_buffer_size=16, max_notifiers=2, max_listeners=8, safe_overflow=True),
+    "Membership": ServiceSpec("adcs/tap/membership", False, Membership, max_publishers=2, max_subscribers=8, max_nodes=40, history_size=1, subscriber_buffer_size=16, max_notifiers=2, max_listeners=8, safe_overflow=True),
 }
 
 # Subscribers each publisher of a wheel node waits for before its first sample

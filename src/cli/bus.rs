@@ -266,13 +266,15 @@ pub fn python_module() -> Result<String, Failure> {
         s,
         "    \"\"\"One row of the service table (`adcs_messages::SERVICES`).\"\"\"\n\n    \
          def __init__(self, name_pattern, per_wheel, message, max_publishers, max_subscribers,\n                 \
-         max_nodes, history_size, subscriber_buffer_size, max_notifiers, max_listeners):\n        \
+         max_nodes, history_size, subscriber_buffer_size, max_notifiers, max_listeners,\n                 \
+         safe_overflow=False):\n        \
          self.name_pattern = name_pattern\n        self.per_wheel = per_wheel\n        \
          self.message = message\n        self.max_publishers = max_publishers\n        \
          self.max_subscribers = max_subscribers\n        self.max_nodes = max_nodes\n        \
          self.history_size = history_size\n        \
          self.subscriber_buffer_size = subscriber_buffer_size\n        \
-         self.max_notifiers = max_notifiers\n        self.max_listeners = max_listeners\n\n    \
+         self.max_notifiers = max_notifiers\n        self.max_listeners = max_listeners\n        \
+         self.safe_overflow = safe_overflow\n\n    \
          def name(self, wheel_id=None):\n        \
          \"\"\"The iceoryx2 service name (per-wheel services need `wheel_id`).\"\"\"\n        \
          if self.per_wheel != (wheel_id is not None):\n            \
@@ -280,31 +282,42 @@ pub fn python_module() -> Result<String, Failure> {
          f\"{{'required' if self.per_wheel else 'not expected'}}\")\n        \
          return self.name_pattern.replace(\"{{id}}\", str(wheel_id)) if self.per_wheel else self.name_pattern"
     );
-    let _ = writeln!(s, "\n\nSERVICES = {{");
-    for row in SERVICES {
-        let msg = infos
-            .iter()
-            .find(|i| i.type_name == row.type_name)
-            .map_or("", |i| i.rust_name);
-        let l = row.limits;
-        let _ = writeln!(
-            s,
-            "    {:?}: ServiceSpec({:?}, {}, {msg}, max_publishers={}, max_subscribers={}, \
-             max_nodes={}, history_size={}, subscriber_buffer_size={}, max_notifiers={}, \
-             max_listeners={}),",
-            format!("{:?}", row.service),
-            row.name_pattern,
-            if row.per_wheel { "True" } else { "False" },
-            l.max_publishers,
-            l.max_subscribers,
-            l.max_nodes,
-            l.history_size,
-            l.subscriber_buffer_size,
-            l.max_notifiers,
-            l.max_listeners
-        );
+    for (table, doc, rows) in [
+        ("SERVICES", "\n", SERVICES),
+        (
+            "TAPS",
+            "\n\n# The monitor taps (adcs_messages::TAPS): read-only copies the recorder publishes,\n\
+             # with safe overflow; a monitor reads them and can never hold the run back.",
+            m::TAPS,
+        ),
+    ] {
+        let _ = writeln!(s, "{doc}\n{table} = {{");
+        for row in rows {
+            let msg = infos
+                .iter()
+                .find(|i| i.type_name == row.type_name)
+                .map_or("", |i| i.rust_name);
+            let l = row.limits;
+            let _ = writeln!(
+                s,
+                "    {:?}: ServiceSpec({:?}, {}, {msg}, max_publishers={}, max_subscribers={}, \
+                 max_nodes={}, history_size={}, subscriber_buffer_size={}, max_notifiers={}, \
+                 max_listeners={}, safe_overflow={}),",
+                format!("{:?}", row.service),
+                row.name_pattern,
+                if row.per_wheel { "True" } else { "False" },
+                l.max_publishers,
+                l.max_subscribers,
+                l.max_nodes,
+                l.history_size,
+                l.subscriber_buffer_size,
+                l.max_notifiers,
+                l.max_listeners,
+                if l.safe_overflow { "True" } else { "False" }
+            );
+        }
+        let _ = writeln!(s, "}}");
     }
-    let _ = writeln!(s, "}}");
 
     // The counts a wheel node's publishers wait for do not depend on the scenario (checked here).
     let roll30 = adcs_runtime::Scenario::parse("roll30", adcs_runtime::ROLL30_SCENARIO)

@@ -884,7 +884,7 @@ mod ipc {
         let result = supervise(l, &run, &dir, &scenario_path, &metrics_path);
         drop(registration);
         // Every child is reaped by now; remove what the run left in /dev/shm and its root.
-        let cleanup = adcs_bus::cleanup_stale_run(&run);
+        let cleanup = cleanup_after_monitors(&run);
         let _ = std::fs::remove_file(&scenario_path);
         // A recorder killed mid-line leaves a torn last line: keep the complete ones.
         let metrics = std::fs::read_to_string(&metrics_path).ok().map(|text| {
@@ -967,6 +967,10 @@ mod ipc {
             children.terminate();
         } else if error.is_some() {
             children.blame_stopped(l.watchdog);
+            // The others may be in a start-up barrier that counts the dead node's ports and
+            // would wait for it past the grace period: stop them (each leaves its wait, the
+            // recorder finalises the file up to the failure). Their exit 130 is no failure.
+            children.terminate();
         }
         // Stopped on request: the nodes finish their step and the recorder its file. Failed:
         // the others are stuck waiting for the dead one, so do not wait long.
@@ -977,7 +981,7 @@ mod ipc {
         } else {
             EXIT_GRACE
         };
-        children.finish(grace, terminated);
+        children.finish(grace, terminated || error.is_some());
         let wall_s = start.elapsed().as_secs_f64();
         // A child's own failure explains more than the launcher's view of it.
         let error = match (error, children.report()) {
@@ -1208,6 +1212,35 @@ mod ipc {
                  itself"
             ),
         )
+    }
+
+    /// How long the launcher waits, at the end, for monitors (nodes that are not the run's, on
+    /// the taps) to notice the run has ended and leave before it removes the run's resources.
+    const MONITOR_LEAVE_TIMEOUT: Duration = Duration::from_secs(2);
+
+    /// [`adcs_bus::cleanup_stale_run`] once every node has left. A node still alive after the
+    /// run's own processes are reaped is a monitor (`examples/python/monitor.py`, a bridge): it
+    /// is given [`MONITOR_LEAVE_TIMEOUT`] to leave; one that stays keeps the run's shared memory
+    /// (a warning; a later run or `adcs ps` removes it) and never fails the run.
+    fn cleanup_after_monitors(run: &RunConfig) -> Result<(), adcs_bus::BusError> {
+        let start = Instant::now();
+        loop {
+            match adcs_bus::cleanup_stale_run(run) {
+                Err(adcs_bus::BusError::RunAlive { alive, .. }) => {
+                    if start.elapsed() >= MONITOR_LEAVE_TIMEOUT {
+                        eprintln!(
+                            "adcs: warning: run {}: {alive:?} still attached after the run \
+                             ended; their shared memory is left to them (removed by a later \
+                             run or `adcs ps`)",
+                            run.run_id
+                        );
+                        return Ok(());
+                    }
+                    std::thread::sleep(Duration::from_millis(20));
+                }
+                other => return other.map(|_| ()),
+            }
+        }
     }
 
     /// Starts the nodes and follows the run step by step on the membership list, answering the

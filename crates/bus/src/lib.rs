@@ -832,7 +832,7 @@ impl BusNode {
             .history_size(l.history_size)
             .subscriber_max_buffer_size(l.subscriber_buffer_size)
             .subscriber_max_borrowed_samples(SUBSCRIBER_MAX_BORROWED_SAMPLES)
-            .enable_safe_overflow(false)
+            .enable_safe_overflow(l.safe_overflow)
             .open_or_create_with_attributes(&verifier);
         match result {
             Ok(f) => Ok(f),
@@ -914,6 +914,34 @@ impl BusNode {
     ) -> Result<Publisher<T>, BusError> {
         let spec = checked_spec::<T>(service)?;
         let name = service_name(service, wheel_id)?;
+        self.publisher_on(spec, name)
+    }
+
+    /// A publisher on the monitor tap of `service` ([`adcs_messages::TAPS`]): its sends never
+    /// wait for a subscriber (safe overflow) and it has no start-up barrier.
+    pub fn tap_publisher<T: BusMessage + ZeroCopySend>(
+        &self,
+        service: Service,
+    ) -> Result<Publisher<T>, BusError> {
+        let spec = checked_tap_spec::<T>(service)?;
+        self.publisher_on(spec, spec.name_pattern.to_owned())
+    }
+
+    /// A subscriber on the monitor tap of `service`, polled (no listener): what a monitor of a
+    /// live run reads. It may miss samples (the tap overflows safely); it never slows the run.
+    pub fn tap_subscriber<T: BusMessage + ZeroCopySend>(
+        &self,
+        service: Service,
+    ) -> Result<Subscriber<'_, T>, BusError> {
+        let spec = checked_tap_spec::<T>(service)?;
+        self.subscriber_on(spec, spec.name_pattern.to_owned(), false)
+    }
+
+    fn publisher_on<T: BusMessage + ZeroCopySend>(
+        &self,
+        spec: &ServiceSpec,
+        name: String,
+    ) -> Result<Publisher<T>, BusError> {
         let factory = self.open_pubsub::<T>(spec, &name)?;
         let events = self.open_event(spec, &name)?;
         let port_name =
@@ -978,6 +1006,15 @@ impl BusNode {
     ) -> Result<Subscriber<'_, T>, BusError> {
         let spec = checked_spec::<T>(service)?;
         let name = service_name(service, wheel_id)?;
+        self.subscriber_on(spec, name, woken)
+    }
+
+    fn subscriber_on<T: BusMessage + ZeroCopySend>(
+        &self,
+        spec: &ServiceSpec,
+        name: String,
+        woken: bool,
+    ) -> Result<Subscriber<'_, T>, BusError> {
         let factory = self.open_pubsub::<T>(spec, &name)?;
         let events = self.open_event(spec, &name)?;
         let port_name =
@@ -1026,6 +1063,17 @@ fn checked_spec<T: BusMessage>(service: Service) -> Result<&'static ServiceSpec,
             ),
         });
     }
+    Ok(spec)
+}
+
+/// The tap row of `service`, checked to carry `T`.
+fn checked_tap_spec<T: BusMessage>(service: Service) -> Result<&'static ServiceSpec, BusError> {
+    let spec = adcs_messages::tap_spec(service).ok_or_else(|| BusError::IncompatibleType {
+        service: spec_of(service).name_pattern.to_owned(),
+        type_name: T::TYPE_NAME,
+        detail: "this service has no monitor tap (adcs_messages::TAPS)".to_owned(),
+    })?;
+    checked_spec::<T>(service)?;
     Ok(spec)
 }
 
@@ -1181,6 +1229,11 @@ impl<T: BusMessage + ZeroCopySend> Publisher<T> {
                     publishers: 1,
                     dead_nodes: Vec::new(),
                 });
+            }
+            // A run stopped during start-up (a node died, Ctrl-C) ends here, not after the
+            // launcher's grace period.
+            if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
+                return Err(BusError::Terminated);
             }
             std::thread::sleep(STARTUP_POLL);
         }

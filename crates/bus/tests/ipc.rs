@@ -317,6 +317,7 @@ struct ReorderedWheelCommand {
 
 impl BusMessage for ReorderedWheelCommand {
     const TYPE_NAME: &'static str = WheelCommand::TYPE_NAME;
+    const SCHEMA_NAME: &'static str = WheelCommand::SCHEMA_NAME;
     const LAYOUT: &'static str =
         "adcs::WheelCommand::v1{step:u64;torque_cmd_nm:f64;wheel_id:u32;valid:u32;}";
     const LAYOUT_HASH: u64 = fnv1a64(Self::LAYOUT.as_bytes());

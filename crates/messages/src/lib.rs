@@ -831,6 +831,10 @@ pub struct ServiceLimits {
     pub max_notifiers: usize,
     /// Listeners on the companion event service (one per subscriber).
     pub max_listeners: usize,
+    /// A full subscriber buffer drops its oldest sample instead of holding the publisher back:
+    /// `false` on the lockstep services (nothing may be lost), `true` on the monitor taps
+    /// ([`TAPS`]: a monitor that stops reading must not stall the run).
+    pub safe_overflow: bool,
 }
 
 /// One row of the service table.
@@ -868,8 +872,26 @@ const fn limits(publishers: usize, subscribers: usize) -> ServiceLimits {
         subscriber_buffer_size: RECORDER_LAG_STEPS,
         max_notifiers: publishers,
         max_listeners: subscribers,
+        safe_overflow: false,
     }
 }
+
+/// Monitors a tap accepts at once.
+pub const MAX_TAP_SUBSCRIBERS: usize = 8;
+
+/// Limits of a monitor tap: one publisher (the recorder, a spare for its restart), up to
+/// [`MAX_TAP_SUBSCRIBERS`] monitors, the last sample kept for a monitor that connects late
+/// (history 1), a small buffer that overflows safely.
+const TAP_LIMITS: ServiceLimits = ServiceLimits {
+    max_publishers: 2,
+    max_subscribers: MAX_TAP_SUBSCRIBERS,
+    max_nodes: MAX_NODES_PER_SERVICE,
+    history_size: 1,
+    subscriber_buffer_size: 16,
+    max_notifiers: 2,
+    max_listeners: MAX_TAP_SUBSCRIBERS,
+    safe_overflow: true,
+};
 
 const fn spec<T: BusMessage>(
     service: Service,
@@ -938,6 +960,37 @@ pub const SERVICES: &[ServiceSpec] = &[
         limits(2, ALL_UNITS),
     ),
 ];
+
+/// The monitor taps: read-only copies of the bus services that are not per wheel, published by
+/// the recorder once it has recorded a step, on `adcs/tap/...` with safe overflow. A monitor, a
+/// plotter or a ground-station bridge subscribes here and can never hold the lockstep back
+/// (the lockstep services have no safe overflow and count their subscribers at start-up). The
+/// tap lags the run by what the recorder lags (up to the services' buffer) and skips samples a
+/// slow monitor did not read in time.
+pub const TAPS: &[ServiceSpec] = &[
+    spec::<SensorFrame>(Service::Sensors, "adcs/tap/sensors", false, TAP_LIMITS),
+    spec::<Truth>(Service::Truth, "adcs/tap/truth", false, TAP_LIMITS),
+    spec::<AttitudeBus>(Service::Attitude, "adcs/tap/attitude", false, TAP_LIMITS),
+    spec::<ModeState>(Service::Modes, "adcs/tap/modes", false, TAP_LIMITS),
+    spec::<WheelStatus>(
+        Service::WheelStatus,
+        "adcs/tap/wheel_status",
+        false,
+        TAP_LIMITS,
+    ),
+    spec::<DipoleCommand>(Service::Dipole, "adcs/tap/dipole", false, TAP_LIMITS),
+    spec::<Membership>(
+        Service::Membership,
+        "adcs/tap/membership",
+        false,
+        TAP_LIMITS,
+    ),
+];
+
+/// The tap of `service`, if it has one (see [`TAPS`]).
+pub fn tap_spec(service: Service) -> Option<&'static ServiceSpec> {
+    TAPS.iter().find(|s| s.service == service)
+}
 
 /// A service name could not be formed or parsed.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
@@ -1174,6 +1227,26 @@ mod tests {
                 "FLAG_REGULATION_ON",
                 AttitudeBus::FLAG_REGULATION_ON
             )));
+    }
+
+    #[test]
+    fn every_tap_mirrors_a_lockstep_service_and_cannot_hold_it_back() {
+        for tap in TAPS {
+            let tapped = spec_of(tap.service);
+            assert_eq!(
+                (tap.type_name, tap.layout_hash, tap.per_wheel),
+                (tapped.type_name, tapped.layout_hash, false)
+            );
+            assert!(tap.name_pattern.starts_with("adcs/tap/"));
+            assert!(parse_service_name(tap.name_pattern).is_err());
+            assert!(tap.limits.safe_overflow && tap.limits.history_size == 1);
+            assert!(!tapped.limits.safe_overflow);
+        }
+        assert!(tap_spec(Service::WheelCommand).is_none());
+        assert_eq!(
+            tap_spec(Service::Truth).map(|s| s.name_pattern),
+            Some("adcs/tap/truth")
+        );
     }
 
     #[test]

@@ -8,11 +8,18 @@
 //! `summary.json` and `timeseries.csv` as the in-process run does. It is outside the lockstep
 //! chain and may lag up to the services' buffer (64 steps) before it throttles the chain. A wheel
 //! node whose process died is dropped (see "Dead wheels" in `adcs_node_common`).
+//!
+//! # Monitor taps
+//! Once a step is recorded, the recorder copies its messages of the services that are not per
+//! wheel onto the monitor taps (`adcs_messages::TAPS`, `adcs/tap/...`): services with safe
+//! overflow and no start-up barrier, where a monitor (`examples/python/monitor.py`), a plotter
+//! or a ground-station bridge reads a live run without ever holding it back. Best effort: a tap
+//! that cannot be opened or sent on is reported once and dropped; the recording goes on.
 
-use adcs_bus::{BusError, BusNode, Subscriber};
+use adcs_bus::{BusError, BusNode, Publisher, Subscriber, ZeroCopySend};
 use adcs_messages::{
-    AttitudeBus, DipoleCommand, Membership, MembershipChange, ModeState, SensorFrame, Service,
-    Truth, WheelCommand, WheelStatus, WheelTelemetry,
+    AttitudeBus, BusMessage, DipoleCommand, Membership, MembershipChange, ModeState, SensorFrame,
+    Service, Truth, WheelCommand, WheelStatus, WheelTelemetry,
 };
 use adcs_node_common::{self as common, NodeArgs, NodeError, RECORDER};
 use adcs_runtime::{Metrics, Observer, Recorder, StepMessages};
@@ -111,6 +118,9 @@ fn record(
 ) -> Result<(), NodeError> {
     let node = BusNode::new(run, RECORDER)?;
     let policy = common::step_policy();
+    // The taps first: opening a service takes milliseconds, which must not fall between the
+    // start-up barriers and step 0 (the plant runs ahead as soon as they pass).
+    let mut tap = Taps::open(&node);
     // Woken by the membership list (a joining wheel's services must be subscribed before the
     // plant goes on) and by the dipole, the causally last message of a step (the mtq sends it
     // after every wheel's status, each wheel its status after its command; see
@@ -216,6 +226,70 @@ fn record(
         // The engine's observer order (Fanout of metrics, then recording).
         metrics.on_step(&messages).map_err(NodeError::Output)?;
         recorder.on_step(&messages).map_err(NodeError::Output)?;
+        tap.send(&messages);
     }
     Ok(())
+}
+
+/// The recorder's publishers on the monitor taps (see "Monitor taps" above).
+struct Taps {
+    sensors: Option<Publisher<SensorFrame>>,
+    truth: Option<Publisher<Truth>>,
+    attitude: Option<Publisher<AttitudeBus>>,
+    modes: Option<Publisher<ModeState>>,
+    status: Option<Publisher<WheelStatus>>,
+    dipole: Option<Publisher<DipoleCommand>>,
+    membership: Option<Publisher<Membership>>,
+}
+
+impl Taps {
+    fn open(node: &BusNode) -> Self {
+        Self {
+            sensors: open_tap(node, Service::Sensors),
+            truth: open_tap(node, Service::Truth),
+            attitude: open_tap(node, Service::Attitude),
+            modes: open_tap(node, Service::Modes),
+            status: open_tap(node, Service::WheelStatus),
+            dipole: open_tap(node, Service::Dipole),
+            membership: open_tap(node, Service::Membership),
+        }
+    }
+
+    /// The step's messages in the lockstep's publication order (membership changes and the
+    /// list's end marker, sensors, truth, attitude, modes, statuses, dipole last).
+    fn send(&mut self, m: &StepMessages<'_>) {
+        for c in m.membership {
+            send_tap(&mut self.membership, c);
+        }
+        send_tap(&mut self.membership, &common::membership_marker(m.step));
+        send_tap(&mut self.sensors, m.sensors);
+        send_tap(&mut self.truth, m.truth);
+        send_tap(&mut self.attitude, m.attitude);
+        send_tap(&mut self.modes, m.modes);
+        for s in m.wheel_status {
+            send_tap(&mut self.status, s);
+        }
+        send_tap(&mut self.dipole, m.dipole);
+    }
+}
+
+fn open_tap<T: BusMessage + ZeroCopySend>(
+    node: &BusNode,
+    service: Service,
+) -> Option<Publisher<T>> {
+    node.tap_publisher(service)
+        .map_err(|e| eprintln!("adcs-recorder: warning: no monitor tap for {service:?}: {e}"))
+        .ok()
+}
+
+fn send_tap<T: BusMessage + ZeroCopySend>(tap: &mut Option<Publisher<T>>, msg: &T) {
+    if let Some(p) = tap
+        && let Err(e) = p.send(msg)
+    {
+        eprintln!(
+            "adcs-recorder: warning: monitor tap {} dropped: {e}",
+            p.service()
+        );
+        *tap = None;
+    }
 }
