@@ -190,7 +190,9 @@ pub fn csv_sink(path: Option<&std::path::Path>) -> Result<Box<dyn std::io::Write
 /// Writes a figure as SVG or PNG, chosen by the file extension.
 pub fn save_figure(figure: &adcs_plot::Figure, path: &std::path::Path) -> Result<(), Failure> {
     let bytes = match path.extension().and_then(|e| e.to_str()) {
-        Some("svg") => adcs_plot::to_svg(figure).into_bytes(),
+        Some("svg") => adcs_plot::to_svg(figure)
+            .map_err(|e| Failure::Run(e.to_string()))?
+            .into_bytes(),
         Some("png") => adcs_plot::to_png(figure).map_err(|e| Failure::Run(e.to_string()))?,
         _ => {
             return Err(Failure::Input(format!(

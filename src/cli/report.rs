@@ -7,9 +7,13 @@ use super::{Failure, plot_failure};
 use adcs_attitude::{from_thesis, rotation_angle};
 use adcs_environment::{Epoch, frames, gmst_rad};
 use adcs_plot::{
-    Axis, Figure, LegendPos, LineStyle, Marker, Panel, RefLine, Rgb, Series, Shade, to_png, to_svg,
+    Axis, Figure, LegendPos, LineStyle, Marker, PALETTE, Panel, RefLine, Rgb, Series, Shade, to_png,
+    to_svg,
 };
-use adcs_runtime::replay::for_each_message;
+use adcs_messages::{ModeState, SensorFrame};
+use adcs_runtime::replay::{META_SCENARIO_TOML, for_each_message};
+use adcs_runtime::scenario::{Scenario, TimelineEvent};
+use adcs_runtime::views;
 use adcs_runtime::summary::euler123_in_lvlh_rad;
 use clap::Args;
 use nalgebra::Vector3;
@@ -50,9 +54,26 @@ struct Record {
     mode_flags: Vec<u32>,
     /// Wheel momentum in body axes Σ hₗ aₗ from the wheel nodes' reports: (t, [x, y, z]).
     wheel_body: (Vec<f64>, [Vec<f64>; 3]),
+    /// Step length \[s\].
+    dt_s: f64,
     /// SAR targets (`/views/sar_target`): longitudes and latitudes in degrees.
     sar_lon_deg: Vec<f64>,
     sar_lat_deg: Vec<f64>,
+    /// The mission machine is scanning (b50, thesis fig. 73), one per truth step.
+    sar: Vec<bool>,
+    /// Battery state of charge 0…1 (NaN where the power telemetry is not valid).
+    battery: Vec<f64>,
+    /// Wheel membership changes after the start: (step, label).
+    membership: Vec<(u64, String)>,
+    /// The scenario the run flew (metadata `scenario_toml`), if it parses.
+    scenario: Option<Scenario>,
+}
+
+/// A dated event drawn as a vertical line on every time plot.
+struct Event {
+    t_s: f64,
+    label: String,
+    colour: Rgb,
 }
 
 /// Panel title of a figure whose channels are absent from the recording.
@@ -75,7 +96,6 @@ fn f64s<const N: usize>(v: &Value, key: &str) -> Option<[f64; N]> {
 }
 
 /// What one step contributes, gathered as its messages stream by.
-#[derive(Default)]
 struct PendingStep {
     /// `/truth`: (log time, value).
     truth: Option<(u64, Value)>,
@@ -83,8 +103,25 @@ struct PendingStep {
     main_mode: u32,
     flags: u32,
     sensors_valid: u32,
+    sar: bool,
+    battery: f64,
     /// Σ hₗ aₗ of the wheel nodes' statuses (wheel id order within a step).
     wheel_body: Option<[f64; 3]>,
+}
+
+impl Default for PendingStep {
+    fn default() -> Self {
+        PendingStep {
+            truth: None,
+            attitude: None,
+            main_mode: 0,
+            flags: 0,
+            sensors_valid: 0,
+            sar: false,
+            battery: f64::NAN,
+            wheel_body: None,
+        }
+    }
 }
 
 /// Reads the recording as a stream ([`for_each_message`]: one chunk and a few steps in memory,
@@ -99,12 +136,37 @@ fn read(path: &Path) -> Result<Record, Failure> {
     let keep = |t: &str| {
         matches!(
             t,
-            "/truth" | "/attitude" | "/modes" | "/sensors" | "/views/sar_target"
+            "/truth" | "/attitude" | "/modes" | "/sensors" | "/views/sar_target" | "/membership"
         ) || (t.starts_with("/wheel/") && (t.ends_with("/status") || t.ends_with("/telemetry")))
     };
-    let (_, _, truncated) = for_each_message(path, &keep, &mut |topic, log_time, v| {
+    let (meta, _, truncated) = for_each_message(path, &keep, &mut |topic, log_time, v| {
         let step = v.get("step").and_then(Value::as_u64).unwrap_or(0);
         match topic {
+            "/membership" => {
+                let change = v["change"].as_u64().unwrap_or(u64::MAX);
+                // The wheels that are there from the start are not events.
+                if step > 0 || change != 0 {
+                    let id = v["wheel_id"].as_u64().unwrap_or(0);
+                    let name: String = v["name"]
+                        .as_array()
+                        .into_iter()
+                        .flatten()
+                        .filter_map(Value::as_u64)
+                        .take_while(|&b| b != 0)
+                        .filter_map(|b| char::from_u32(b as u32))
+                        .collect();
+                    let name = if name.is_empty() { format!("wheel {id}") } else { name };
+                    let what = match change {
+                        0 => "joins",
+                        1 => "leaves",
+                        2 => "lost",
+                        3 => "fails",
+                        _ => "changes",
+                    };
+                    rec.membership.push((step, format!("{name} {what}")));
+                }
+                return Ok(());
+            }
             "/views/sar_target" => {
                 if let (Some(lon), Some(lat)) = (v["longitude"].as_f64(), v["latitude"].as_f64()) {
                     rec.sar_lon_deg.push(lon);
@@ -134,8 +196,20 @@ fn read(path: &Path) -> Result<Record, Failure> {
             "/modes" => {
                 entry.main_mode = v["main_mode"].as_u64().unwrap_or(0) as u32;
                 entry.flags = v["flags"].as_u64().unwrap_or(0) as u32;
+                let valid = v["valid"].as_u64().unwrap_or(0) as u32;
+                entry.sar = valid & ModeState::VALID_MODES != 0
+                    && v["sub_states"]
+                        .get(views::MISSION_MACHINE)
+                        .and_then(Value::as_u64)
+                        == Some(u64::from(views::SAR_SCAN_STATE));
             }
-            "/sensors" => entry.sensors_valid = v["valid"].as_u64().unwrap_or(0) as u32,
+            "/sensors" => {
+                let valid = v["valid"].as_u64().unwrap_or(0) as u32;
+                entry.sensors_valid = valid;
+                if valid & SensorFrame::VALID_POWER != 0 {
+                    entry.battery = v["battery_level"].as_f64().unwrap_or(f64::NAN);
+                }
+            }
             _ => {
                 if let (Some(axis), Some(h)) = (f64s::<3>(&v, "axis_b"), v["momentum_nms"].as_f64())
                 {
@@ -183,6 +257,10 @@ fn read(path: &Path) -> Result<Record, Failure> {
         t.iter_mut().for_each(|s| *s *= dt);
     }
     rec.wheel_body.0 = body_steps.iter().map(|s| *s as f64 * dt).collect();
+    rec.dt_s = dt;
+    rec.scenario = meta
+        .get(META_SCENARIO_TOML)
+        .and_then(|text| Scenario::parse("scenario_toml", text).ok());
     Ok(rec)
 }
 
@@ -233,6 +311,8 @@ fn finish_step(rec: &mut Record, body_steps: &mut Vec<u64>, step: u64, p: Pendin
     rec.main_mode.push(p.main_mode);
     rec.mode_flags.push(p.flags);
     rec.sensors_valid.push(p.sensors_valid);
+    rec.sar.push(p.sar);
+    rec.battery.push(p.battery);
     let epoch = Epoch::from_unix_seconds(log_time as f64 * 1e-9);
     let geo = frames::ecef_to_geodetic(&frames::gci_to_ecef_position(&r, gmst_rad(&epoch)));
     rec.lat_deg.push(geo.lat_rad.to_degrees());
@@ -304,11 +384,151 @@ fn mode_name(code: u32) -> String {
 fn save(figure: &Figure, dir: &Path, stem: &str) -> Result<String, Failure> {
     let svg = dir.join(format!("{stem}.svg"));
     let png = dir.join(format!("{stem}.png"));
-    std::fs::write(&svg, to_svg(figure))
+    std::fs::write(&svg, to_svg(figure).map_err(plot_failure)?)
         .map_err(|e| Failure::Run(format!("{}: {e}", svg.display())))?;
     let bytes = to_png(figure).map_err(plot_failure)?;
     std::fs::write(&png, bytes).map_err(|e| Failure::Run(format!("{}: {e}", png.display())))?;
     Ok(format!("{stem}.png"))
+}
+
+/// The dated events of the run: the scenario timeline's failures, recoveries, deployment and
+/// scripted low power, and the wheel membership changes the recording holds.
+fn events(rec: &Record) -> Vec<Event> {
+    let mut out = Vec::new();
+    let name = words;
+    if let Some(sc) = &rec.scenario {
+        for e in &sc.timeline {
+            let (label, colour) = match e {
+                TimelineEvent::FailWheel { wheel, mode, .. } => (
+                    format!("{wheel} fails ({})", name(mode)),
+                    Rgb::VERMILLION,
+                ),
+                TimelineEvent::RecoverWheel { wheel, .. } => {
+                    (format!("{wheel} recovers"), Rgb::GREEN)
+                }
+                TimelineEvent::FailDevice { device, .. } => {
+                    (format!("{} fails", name(device)), Rgb::VERMILLION)
+                }
+                TimelineEvent::RecoverDevice { device, .. } => {
+                    (format!("{} recovers", name(device)), Rgb::GREEN)
+                }
+                TimelineEvent::DeployFault { part, .. } => {
+                    (format!("{} deploy fault", name(part)), Rgb::VERMILLION)
+                }
+                TimelineEvent::LowPower { battery_level, .. } => (
+                    format!("low power: SoC {:.0} %", battery_level * 100.0),
+                    Rgb::PURPLE,
+                ),
+                TimelineEvent::Deploy { .. } => ("deploy".to_string(), Rgb::BLACK),
+                // Wheel joins and leaves come from the membership record; attitude, gains and
+                // power switching are commands, not events.
+                _ => continue,
+            };
+            out.push(Event {
+                t_s: e.t_s(),
+                label,
+                colour,
+            });
+        }
+    }
+    for (step, label) in &rec.membership {
+        let colour = if label.ends_with("joins") {
+            Rgb::GREEN
+        } else {
+            Rgb::VERMILLION
+        };
+        out.push(Event {
+            t_s: *step as f64 * rec.dt_s,
+            label: label.clone(),
+            colour,
+        });
+    }
+    let end = rec.t_s.last().copied().unwrap_or(0.0);
+    out.retain(|e| e.t_s.is_finite() && e.t_s <= end);
+    out.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
+    out
+}
+
+/// A scenario enum's name in words, as the TOML spells it without underscores
+/// (`GyroPrecise` → `gyro precise`).
+fn words(v: &dyn std::fmt::Debug) -> String {
+    let mut out = String::new();
+    for c in format!("{v:?}").chars() {
+        if c.is_uppercase() && !out.is_empty() {
+            out.push(' ');
+        }
+        out.extend(c.to_lowercase());
+    }
+    out
+}
+
+/// What every time plot carries besides its data: the SAR scan windows and the low-power
+/// periods as shaded bands (`shades`), and the events as labelled vertical lines.
+struct Overlay {
+    sar: Vec<(f64, f64)>,
+    low_power: Vec<(f64, f64)>,
+    events: Vec<Event>,
+}
+
+impl Overlay {
+    fn new(rec: &Record, t: &[f64], unit_s: f64) -> Overlay {
+        let n = t.len();
+        let at = |v: &Vec<bool>, i: usize| v.get(i).copied().unwrap_or(false);
+        let sar = bands(t, |i| at(&rec.sar, i));
+        // The main machine's "no power" children (a12 survival detumbling, a22/a32/a42).
+        let low: Vec<bool> = (0..n)
+            .map(|i| rec.main_mode.get(i).is_some_and(|m| *m >= 10 && m % 10 == 2))
+            .collect();
+        let low_power = bands(t, |i| low[i]);
+        let mut events = events(rec);
+        for e in &mut events {
+            e.t_s /= unit_s;
+        }
+        Overlay {
+            sar,
+            low_power,
+            events,
+        }
+    }
+
+    fn apply(&self, mut panel: Panel, shades: bool) -> Result<Panel, Failure> {
+        if shades {
+            for (k, (a, b)) in self.sar.iter().enumerate() {
+                let mut s = Shade::new(*a, *b).map_err(plot_failure)?.color(Rgb::GREEN);
+                if k == 0 {
+                    s = s.label("SAR scan");
+                }
+                panel = panel.shade(s);
+            }
+            for (k, (a, b)) in self.low_power.iter().enumerate() {
+                let mut s = Shade::new(*a, *b)
+                    .map_err(plot_failure)?
+                    .color(Rgb::VERMILLION);
+                if k == 0 {
+                    s = s.label("low power");
+                }
+                panel = panel.shade(s);
+            }
+        }
+        for e in &self.events {
+            panel = panel.ref_line(
+                RefLine::vertical(e.t_s)
+                    .map_err(plot_failure)?
+                    .label(e.label.as_str())
+                    .color(e.colour)
+                    .line(LineStyle::Dashed),
+            );
+        }
+        Ok(panel)
+    }
+}
+
+/// Main attitude states in display order (thesis figs 69–70): codes and their rows.
+fn state_rows(modes: &[u32]) -> Vec<u32> {
+    let mut m = modes.to_vec();
+    m.sort_unstable();
+    m.dedup();
+    m
 }
 
 fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
@@ -319,35 +539,71 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
     let mut out = Vec::new();
     let x_label = if unit_s > 1.0 { "t [h]" } else { "t [s]" };
     let x = || Axis::linear(x_label);
+    let overlay = Overlay::new(rec, t, unit_s);
 
-    // Euler angles in LVLH with mode bands (figs 80–81).
+    // Euler angles in LVLH with mode bands (figs 80–81), and the main state (figs 69–70).
     let mut euler = Panel::new(x(), Axis::linear("attitude in LVLH, 1-2-3 Euler [°]"));
     for (i, name) in ["roll", "pitch", "yaw"].iter().enumerate() {
         euler = euler.series(series(name, t, &rec.euler_lvlh_deg[i])?);
     }
-    let mut modes: Vec<u32> = rec.main_mode.clone();
-    modes.sort_unstable();
-    modes.dedup();
-    let span = t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
+    let modes = state_rows(&rec.main_mode);
+    const STATE_COLOURS: [Rgb; 6] = [
+        Rgb::SKY_BLUE,
+        Rgb::ORANGE,
+        Rgb::GREEN,
+        Rgb::PURPLE,
+        Rgb::YELLOW,
+        Rgb::GREY,
+    ];
     for (k, m) in modes.iter().enumerate() {
-        let colour = [Rgb::SKY_BLUE, Rgb::ORANGE, Rgb::GREEN, Rgb::PURPLE][k % 4];
-        // One label per state, on its first band wide enough to hold it (no overprinting).
-        let mut labelled = false;
-        for (a, b) in bands(t, |i| rec.main_mode[i] == *m) {
-            let mut shade = Shade::new(a, b).map_err(plot_failure)?.color(colour);
-            if !labelled && b - a > 0.08 * span {
+        let colour = STATE_COLOURS[k % STATE_COLOURS.len()];
+        let spans = bands(t, |i| rec.main_mode[i] == *m);
+        // One label per state, on its widest band (the renderer keeps labels apart).
+        let widest = spans
+            .iter()
+            .enumerate()
+            .max_by(|a, b| (a.1.1 - a.1.0).total_cmp(&(b.1.1 - b.1.0)))
+            .map(|(i, _)| i);
+        for (i, (a, b)) in spans.iter().enumerate() {
+            let mut shade = Shade::new(*a, *b).map_err(plot_failure)?.color(colour);
+            if Some(i) == widest {
                 shade = shade.label(mode_name(*m));
-                labelled = true;
             }
             euler = euler.shade(shade);
         }
     }
-    let fig = Figure::new(1100, 500, "Attitude in LVLH with modes")
+    let euler = overlay.apply(euler, false)?;
+    let row_of = |m: u32| modes.iter().position(|x| *x == m).unwrap_or(0) as f64;
+    let state_y: Vec<f64> = rec.main_mode.iter().map(|m| row_of(*m)).collect();
+    let state = Panel::new(
+        x(),
+        Axis::linear("")
+            .with_range(-0.5, modes.len().max(1) as f64 - 0.5)
+            .map_err(plot_failure)?
+            .with_ticks(
+                modes
+                    .iter()
+                    .enumerate()
+                    .map(|(k, m)| (k as f64, mode_name(*m))),
+            ),
+    )
+    .title("main attitude state (figs 69–70)")
+    .series(
+        series("", t, &state_y)?
+            .step()
+            .color(Rgb::BLACK)
+            .width_px(2.0)
+            .map_err(plot_failure)?,
+    )
+    .legend(LegendPos::None);
+    let state = overlay.apply(state, true)?;
+    let fig = Figure::new(1100, 450 + 40 * modes.len().min(10) as u32 + 200, "Attitude in LVLH with modes")
         .map_err(plot_failure)?
-        .panel(euler);
+        .panel(euler)
+        .panel(state);
     out.push((
         save(&fig, dir, "euler_lvlh")?,
-        "Attitude in LVLH (1-2-3 Euler) with mode bands".into(),
+        "Attitude in LVLH (1-2-3 Euler) with the main-state bands; the main state as a timeline".into(),
     ));
 
     // Control and estimation errors, and ε (figs 82–83).
@@ -373,31 +629,48 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
                 .color(colour),
         );
     }
+    let errors = overlay.apply(errors, true)?;
     let eps = Panel::new(x(), Axis::log10("ε = 1000·trace(P)"))
         .series(series("ε", t, &rec.epsilon)?)
         .legend(LegendPos::None);
+    let eps = overlay.apply(eps, true)?;
     let fig = Figure::new(1100, 800, "Control and estimation errors, ε (eq. 180)")
         .map_err(plot_failure)?
         .panel(errors)
         .panel(eps);
     out.push((
         save(&fig, dir, "errors")?,
-        "Control and estimation errors; ε timeline".into(),
+        "Control and estimation errors with the requirements; ε timeline".into(),
     ));
 
-    // Control laws in force and ε (fig. 82): one on/off level per law, from the mode flags.
-    let mut laws = Panel::new(x(), Axis::linear("control law (offset: on = upper level)"));
-    for (k, (bit, name)) in FLAG_LAWS.iter().enumerate() {
+    // Control laws in force and ε (fig. 82): one on/off row per law, from the mode flags.
+    let mut laws = Panel::new(
+        x(),
+        Axis::linear("")
+            .with_range(-0.3, FLAG_LAWS.len() as f64 * 1.5 - 0.2)
+            .map_err(plot_failure)?
+            .with_ticks(
+                FLAG_LAWS
+                    .iter()
+                    .enumerate()
+                    .map(|(k, (_, name))| (k as f64 * 1.5 + 0.5, name.to_string())),
+            ),
+    )
+    .title("control law in force (upper level: on)")
+    .legend(LegendPos::None);
+    for (k, (bit, _)) in FLAG_LAWS.iter().enumerate() {
         let y: Vec<f64> = rec
             .mode_flags
             .iter()
             .map(|f| k as f64 * 1.5 + f64::from(u8::from(f & bit != 0)))
             .collect();
-        laws = laws.series(series(name, t, &y)?.step());
+        laws = laws.series(series("", t, &y)?.step().color(PALETTE[k]));
     }
+    let laws = overlay.apply(laws, true)?;
     let eps = Panel::new(x(), Axis::log10("ε = 1000·trace(P)"))
         .series(series("ε", t, &rec.epsilon)?)
         .legend(LegendPos::None);
+    let eps = overlay.apply(eps, true)?;
     let fig = Figure::new(1100, 800, "Control laws and ε")
         .map_err(plot_failure)?
         .panel(laws)
@@ -407,35 +680,101 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
         "Control laws in force (mode flags) and the ε timeline".into(),
     ));
 
-    // Sensor on/off timeline (fig. 84).
+    // Sensor on/off timeline (fig. 84): one row per sensor, named on the axis.
     let names = [
-        "orbit",
+        "orbit (GPS)",
         "coarse gyro",
         "precise gyro",
         "sun sensor",
-        "inner mag",
-        "outer mag",
+        "inner magnetometer",
+        "outer magnetometer",
         "star tracker",
     ];
-    let mut timeline = Panel::new(x(), Axis::linear("sensor (offset: on = upper level)"));
-    for (bit, name) in names.iter().enumerate() {
+    let mut timeline = Panel::new(
+        x(),
+        Axis::linear("")
+            .with_range(-0.3, names.len() as f64 * 1.5 - 0.2)
+            .map_err(plot_failure)?
+            .with_ticks(
+                names
+                    .iter()
+                    .enumerate()
+                    .map(|(k, n)| (k as f64 * 1.5 + 0.5, n.to_string())),
+            ),
+    )
+    .title("measurement valid (upper level) per sensor")
+    .legend(LegendPos::None);
+    for (bit, _) in names.iter().enumerate() {
         let y: Vec<f64> = rec
             .sensors_valid
             .iter()
             .map(|v| bit as f64 * 1.5 + f64::from(u8::from(v & (1 << bit) != 0)))
             .collect();
-        timeline = timeline.series(series(name, t, &y)?.step());
+        timeline = timeline.series(series("", t, &y)?.step().color(PALETTE[bit % 6]));
     }
+    let timeline = overlay.apply(timeline, true)?;
     let fig = Figure::new(1100, 600, "Sensors producing measurements")
         .map_err(plot_failure)?
         .panel(timeline);
     out.push((save(&fig, dir, "sensors")?, "Sensor on/off timeline".into()));
 
-    // Body rates and eclipse (fig. 85).
-    let mut rates = Panel::new(x(), Axis::linear("true body rate [°/s]"));
-    for (i, name) in ["ωx", "ωy", "ωz"].iter().enumerate() {
-        rates = rates.series(series(name, t, &rec.rate_deg_s[i])?);
+    // Battery state of charge with the mode manager's thresholds.
+    let soc: Vec<f64> = rec.battery.iter().map(|b| b * 100.0).collect();
+    let mut battery = Panel::new(
+        x(),
+        Axis::linear("battery state of charge [%]")
+            .with_range(0.0, 105.0)
+            .map_err(plot_failure)?,
+    )
+    .series(series("state of charge", t, &soc)?.width_px(2.0).map_err(plot_failure)?)
+    .legend(LegendPos::None);
+    if soc.iter().all(|v| v.is_nan()) {
+        battery = battery.title(NO_DATA);
     }
+    let machines = rec
+        .scenario
+        .as_ref()
+        .and_then(|s| s.modes.clone())
+        .unwrap_or_default();
+    for (level, label, colour) in [
+        (
+            machines.battery_low,
+            format!("battery_low {:.0} %: survival", machines.battery_low * 100.0),
+            Rgb::VERMILLION,
+        ),
+        (
+            machines.battery_high,
+            format!(
+                "battery_high {:.0} %: precise sensors, back on",
+                machines.battery_high * 100.0
+            ),
+            Rgb::ORANGE,
+        ),
+    ] {
+        battery = battery.ref_line(
+            RefLine::horizontal(level * 100.0)
+                .map_err(plot_failure)?
+                .label(label)
+                .color(colour)
+                .line(LineStyle::Dashed),
+        );
+    }
+    let battery = overlay.apply(battery, true)?;
+    let mut eclipse = Panel::new(x(), Axis::linear("true body rate [°/s]"));
+    for (i, name) in ["ωx", "ωy", "ωz"].iter().enumerate() {
+        eclipse = eclipse.series(series(name, t, &rec.rate_deg_s[i])?);
+    }
+    let fig = Figure::new(1100, 500, "Battery and the mode thresholds")
+        .map_err(plot_failure)?
+        .panel(battery);
+    out.push((
+        save(&fig, dir, "battery")?,
+        "Battery state of charge with battery_low / battery_high, low-power periods and events"
+            .into(),
+    ));
+
+    // Body rates and eclipse (fig. 85).
+    let mut rates = eclipse;
     for (a, b) in bands(t, |i| rec.eclipse[i] > 0.5) {
         rates = rates.shade(
             Shade::new(a, b)
@@ -444,6 +783,7 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
                 .color(Rgb::GREY),
         );
     }
+    let rates = overlay.apply(rates, false)?;
     let fig = Figure::new(1100, 500, "Body rates and eclipse")
         .map_err(plot_failure)?
         .panel(rates);
@@ -470,6 +810,8 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
     if rec.wheel_body.0.is_empty() {
         body = body.title(NO_DATA).legend(LegendPos::None);
     }
+    let wheels = overlay.apply(wheels, false)?;
+    let body = overlay.apply(body, false)?;
     let fig = Figure::new(1100, 800, "Reaction-wheel momentum")
         .map_err(plot_failure)?
         .panel(wheels)

@@ -135,7 +135,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     std::fs::create_dir_all(&dir)?;
     let fig = build()?;
-    std::fs::write(dir.join("demo.svg"), to_svg(&fig))?;
+    std::fs::write(dir.join("demo.svg"), to_svg(&fig)?)?;
     std::fs::write(dir.join("demo.png"), to_png(&fig)?)?;
     println!(
         "wrote {} and {}",

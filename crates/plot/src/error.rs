@@ -5,7 +5,7 @@ use thiserror::Error;
 /// Everything that can go wrong when a figure is built or rendered.
 ///
 /// Errors are raised where the bad value enters (the builder call), so that a rendered figure
-/// is always valid; only [`crate::to_png`] can fail afterwards, and only if the PNG encoder does.
+/// is always valid; rendering fails only if plotters or the PNG encoder report an error.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum PlotError {
     /// Figure width or height outside `1..=MAX_DIMENSION_PX`.
@@ -70,6 +70,9 @@ pub enum PlotError {
         /// Largest accepted width in pixels.
         max_px: f64,
     },
+    /// plotters reported an error while drawing (not expected for valid figures).
+    #[error("drawing failed: {0}")]
+    Render(String),
     /// The PNG encoder reported an error (not expected for valid figures).
     #[error("PNG encoding failed: {0}")]
     Png(String),

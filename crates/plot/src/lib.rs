@@ -21,7 +21,7 @@
 //!         .series(Series::new("gyro x", tau_s, adev)?)
 //!         .ref_line(RefLine::vertical(1.0)?.label("τ = 1 s")),
 //! );
-//! let svg = to_svg(&fig);
+//! let svg = to_svg(&fig)?;
 //! assert!(svg.contains("10⁻⁴"));
 //! let png = to_png(&fig)?;
 //! assert_eq!(&png[1..4], b"PNG");
@@ -30,38 +30,40 @@
 //!
 //! ## Rules and choices
 //!
-//! * Validation happens in the builders ([`PlotError`] names the field and what was expected),
-//!   so [`to_svg`] cannot fail; [`to_png`] fails only if the PNG encoder does.
+//! * Drawing is done by [`plotters`](https://docs.rs/plotters): its SVG backend for `.svg`,
+//!   its RGB-buffer backend for `.png` (encoded by the `png` crate). This crate is the thin
+//!   adapter the call sites use: they describe a figure, [`render`] maps it onto plotters.
+//! * Text is drawn with DejaVu Sans, embedded in the binary (`fonts/DejaVuSans.ttf`, Bitstream
+//!   Vera licence in `fonts/LICENSE-DejaVu.txt`) and rasterised by `ab_glyph`; no system font
+//!   or fontconfig is looked up. The SVG names the family `DejaVu Sans, sans-serif`.
+//! * Validation happens in the builders ([`PlotError`] names the field and what was expected);
+//!   [`to_svg`] and [`to_png`] fail only if plotters or the PNG encoder report an error.
 //! * **Unplottable points are skipped, not rejected**: a NaN or ±∞ coordinate, or a value ≤ 0
 //!   on a log axis, is left out and the line (or band) is broken there. Call
 //!   [`Panel::unplottable_points`] to reject such data yourself. An empty series draws nothing
 //!   but keeps its legend entry.
 //! * Automatic ranges cover every plottable series point, band edge, reference line and shade
-//!   edge, plus 5 % of the span on each side ([`ticks::AUTO_MARGIN`], in decades on log axes).
-//!   Fixed ranges clip everything to the plot frame.
-//! * Ticks: 1-2-5 steps on linear axes; decades (labelled `10ⁿ`) with minor ticks at 2…9 on
-//!   log axes ([`ticks`]).
-//! * Determinism: layout is pure f64 arithmetic in a fixed order; the SVG writes numbers with
-//!   fixed precision; the same figure gives the same bytes (tested).
-//! * The SVG uses a generic font family, so text metrics are estimated (0.6 em per character,
-//!   conservative); the PNG draws text with a built-in 5×7 bitmap font ([`font`]) at integer
-//!   scale: legible, not pretty, and characters outside its table show as boxes.
+//!   edge, plus 5 % of the span on each side ([`render::AUTO_MARGIN`], in decades on log axes).
+//!   Fixed ranges clip everything to the plot frame ([`clip`]).
+//! * Ticks are plotters' (decades labelled `10ⁿ` on log axes, minor ticks unlabelled when the
+//!   axis spans two decades or more); [`Axis::with_ticks`] names the ticks of a y axis instead
+//!   (a sensor timeline).
+//! * Labels of shaded bands and vertical reference lines are set along the top edge on up to
+//!   three rows and never over one another: a label with no free place is left out.
+//! * Determinism: the same figure gives the same SVG bytes and the same PNG pixels (tested);
+//!   plotters writes integer pixel coordinates.
 //!
 //! ## Limitations
 //!
-//! * Every data point is written to the SVG and stroked in the PNG; decimate very long series
-//!   (e.g. 130 000 one-second samples) before plotting if file size matters.
-//! * No automatic placement that avoids overlaps (legend vs. data, label vs. label).
+//! * Every data point is mapped to a pixel and consecutive duplicates dropped, so long series
+//!   cost little in the SVG; still, decimate very long series (130 000 samples) for speed.
+//! * Legend placement only chooses among the four corners.
 //! * PNG blending is in sRGB space; no HiDPI scaling.
 
 pub mod clip;
 mod error;
-pub mod font;
 mod model;
-pub mod raster;
-pub mod scene;
-pub mod svg;
-pub mod ticks;
+pub mod render;
 
 pub use error::PlotError;
 pub use model::{
@@ -69,12 +71,38 @@ pub use model::{
     MAX_LINE_WIDTH_PX, Marker, Orientation, PALETTE, Panel, RefLine, Rgb, Scale, Series, Shade,
 };
 
-/// Renders a figure as a standalone SVG 1.1 document.
-pub fn to_svg(fig: &Figure) -> String {
-    svg::render(&scene::layout(fig))
+use plotters::prelude::{BitMapBackend, IntoDrawingArea, SVGBackend};
+
+/// Renders a figure as a standalone SVG document.
+pub fn to_svg(fig: &Figure) -> Result<String, PlotError> {
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, (fig.width_px, fig.height_px))
+            .into_drawing_area();
+        render::draw(&root, fig).map_err(PlotError::Render)?;
+    }
+    Ok(out)
 }
 
 /// Renders a figure as an 8-bit RGB PNG of `width_px × height_px`.
 pub fn to_png(fig: &Figure) -> Result<Vec<u8>, PlotError> {
-    raster::encode_png(&raster::rasterise(&scene::layout(fig)))
+    let (w, h) = (fig.width_px, fig.height_px);
+    let mut rgb = vec![0u8; w as usize * h as usize * 3];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        render::draw(&root, fig).map_err(PlotError::Render)?;
+    }
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_compression(png::Compression::Balanced);
+        let mut writer = enc.write_header().map_err(|e| PlotError::Png(e.to_string()))?;
+        writer
+            .write_image_data(&rgb)
+            .map_err(|e| PlotError::Png(e.to_string()))?;
+        writer.finish().map_err(|e| PlotError::Png(e.to_string()))?;
+    }
+    Ok(out)
 }

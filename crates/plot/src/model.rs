@@ -73,6 +73,7 @@ pub struct Axis {
     pub(crate) label: String,
     pub(crate) scale: Scale,
     pub(crate) range: Option<(f64, f64)>,
+    pub(crate) ticks: Vec<(f64, String)>,
 }
 
 impl Axis {
@@ -82,6 +83,7 @@ impl Axis {
             label: label.into(),
             scale: Scale::Linear,
             range: None,
+            ticks: Vec::new(),
         }
     }
 
@@ -91,6 +93,7 @@ impl Axis {
             label: label.into(),
             scale: Scale::Log10,
             range: None,
+            ticks: Vec::new(),
         }
     }
 
@@ -116,6 +119,18 @@ impl Axis {
         }
         self.range = Some((lo, hi));
         Ok(self)
+    }
+
+    /// Named ticks (value, name) in place of the numbered ones, e.g. one per sensor of an
+    /// on/off timeline; honoured on the y axis (an x axis keeps its numbers).
+    pub fn with_ticks(mut self, ticks: impl IntoIterator<Item = (f64, String)>) -> Axis {
+        self.ticks = ticks.into_iter().collect();
+        self
+    }
+
+    /// The named ticks, if any.
+    pub fn ticks(&self) -> &[(f64, String)] {
+        &self.ticks
     }
 
     /// The axis label.
