@@ -432,13 +432,23 @@ fn events(rec: &Record) -> Vec<Event> {
         }
     }
     for (step, label) in &rec.membership {
+        let t_s = *step as f64 * rec.dt_s;
+        // A scripted wheel failure is already there, with its mode.
+        let wheel = label.split(' ').next().unwrap_or("");
+        if label.ends_with("fails")
+            && out
+                .iter()
+                .any(|e| e.label.starts_with(wheel) && (e.t_s - t_s).abs() <= 2.0 * rec.dt_s)
+        {
+            continue;
+        }
         let colour = if label.ends_with("joins") {
             Rgb::GREEN
         } else {
             Rgb::VERMILLION
         };
         out.push(Event {
-            t_s: *step as f64 * rec.dt_s,
+            t_s,
             label: label.clone(),
             colour,
         });
@@ -523,6 +533,16 @@ impl Overlay {
     }
 }
 
+/// Titles a log-axis panel "no data" when `y` has no finite positive value (ε without an
+/// estimator).
+fn no_data_title(panel: Panel, y: &[f64]) -> Panel {
+    if y.iter().any(|v| v.is_finite() && *v > 0.0) {
+        panel
+    } else {
+        panel.title(NO_DATA)
+    }
+}
+
 /// Main attitude states in display order (thesis figs 69–70): codes and their rows.
 fn state_rows(modes: &[u32]) -> Vec<u32> {
     let mut m = modes.to_vec();
@@ -538,7 +558,19 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
     let t = &scaled;
     let mut out = Vec::new();
     let x_label = if unit_s > 1.0 { "t [h]" } else { "t [s]" };
-    let x = || Axis::linear(x_label);
+    // One time range for every time plot, whatever data a panel has.
+    let (t0, t1) = (
+        t.first().copied().unwrap_or(0.0),
+        t.last().copied().unwrap_or(0.0),
+    );
+    let x = || {
+        let axis = Axis::linear(x_label);
+        if t1 > t0 {
+            axis.clone().with_range(t0, t1).unwrap_or(axis)
+        } else {
+            axis
+        }
+    };
     let overlay = Overlay::new(rec, t, unit_s);
 
     // Euler angles in LVLH with mode bands (figs 80–81), and the main state (figs 69–70).
@@ -578,7 +610,7 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
     let state = Panel::new(
         x(),
         Axis::linear("")
-            .with_range(-0.5, modes.len().max(1) as f64 - 0.5)
+            .with_range(-0.5, modes.len().max(1) as f64 - 0.1)
             .map_err(plot_failure)?
             .with_ticks(
                 modes
@@ -633,7 +665,7 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
     let eps = Panel::new(x(), Axis::log10("ε = 1000·trace(P)"))
         .series(series("ε", t, &rec.epsilon)?)
         .legend(LegendPos::None);
-    let eps = overlay.apply(eps, true)?;
+    let eps = overlay.apply(no_data_title(eps, &rec.epsilon), true)?;
     let fig = Figure::new(1100, 800, "Control and estimation errors, ε (eq. 180)")
         .map_err(plot_failure)?
         .panel(errors)
@@ -647,7 +679,7 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
     let mut laws = Panel::new(
         x(),
         Axis::linear("")
-            .with_range(-0.3, FLAG_LAWS.len() as f64 * 1.5 - 0.2)
+            .with_range(-0.3, FLAG_LAWS.len() as f64 * 1.5 + 0.3)
             .map_err(plot_failure)?
             .with_ticks(
                 FLAG_LAWS
@@ -670,7 +702,7 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
     let eps = Panel::new(x(), Axis::log10("ε = 1000·trace(P)"))
         .series(series("ε", t, &rec.epsilon)?)
         .legend(LegendPos::None);
-    let eps = overlay.apply(eps, true)?;
+    let eps = overlay.apply(no_data_title(eps, &rec.epsilon), true)?;
     let fig = Figure::new(1100, 800, "Control laws and ε")
         .map_err(plot_failure)?
         .panel(laws)
@@ -693,7 +725,7 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
     let mut timeline = Panel::new(
         x(),
         Axis::linear("")
-            .with_range(-0.3, names.len() as f64 * 1.5 - 0.2)
+            .with_range(-0.3, names.len() as f64 * 1.5 + 0.3)
             .map_err(plot_failure)?
             .with_ticks(
                 names

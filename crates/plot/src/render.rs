@@ -399,7 +399,8 @@ where
         }
     }
 
-    // Reference lines.
+    // Reference lines; the boxes of their labels are kept clear of the legend.
+    let mut obstacles: Vec<(i32, i32, i32, i32)> = Vec::new();
     for rl in &p.ref_lines {
         if !plottable(rl.value, match rl.orientation {
             crate::model::Orientation::Horizontal => p.y.scale,
@@ -417,9 +418,37 @@ where
                 let (_, py) = map.px((r.x.0, a));
                 stroke(&plot, &[(0, py), (pw as i32 - 1, py)], rl.line, 1, style)?;
                 if !rl.label.is_empty() {
+                    let w = plot
+                        .estimate_text_size(&rl.label, &font(ANNOTATION_PX))
+                        .map_or(0, |d| d.0 as i32);
+                    let lh = ANNOTATION_PX as i32;
+                    let right = pw as i32 - 4;
+                    // Above the line at the right end; else below it; else further left, clear
+                    // of the labels already there (lines close together on a log axis).
+                    let free = |b: &(i32, i32, i32, i32), taken: &[(i32, i32, i32, i32)]| {
+                        taken
+                            .iter()
+                            .all(|o| b.2 <= o.0 || b.0 >= o.2 || b.3 <= o.1 || b.1 >= o.3)
+                    };
+                    let above = (right - w, py - 2 - lh, right, py - 2);
+                    let below = (right - w, py + 2, right, py + 2 + lh);
+                    let b = if free(&above, &obstacles) {
+                        above
+                    } else if free(&below, &obstacles) {
+                        below
+                    } else {
+                        let left = obstacles
+                            .iter()
+                            .filter(|o| !(above.3 <= o.1 || above.1 >= o.3))
+                            .map(|o| o.0)
+                            .min()
+                            .unwrap_or(right);
+                        (left - 12 - w, above.1, left - 12, above.3)
+                    };
+                    obstacles.push(b);
                     plot.draw(&Text::new(
                         rl.label.clone(),
-                        (pw as i32 - 4, py - 2),
+                        (b.2, b.3),
                         text_style(ANNOTATION_PX, rgb(rl.color), HPos::Right, VPos::Bottom),
                     ))
                     .map_err(err)?;
@@ -516,7 +545,17 @@ where
     }
 
     // Labels at the top of the plot, on up to three rows, never over each other.
-    place_labels(&plot, labels, pw as i32)?;
+    obstacles.extend(place_labels(&plot, labels, pw as i32)?);
+    // Text is worse to cover than data: each label box counts as a dense patch of points.
+    for (x0, y0, x1, y1) in obstacles {
+        for x in (x0..=x1).step_by(3) {
+            for y in (y0..=y1).step_by(3) {
+                for _ in 0..4 {
+                    drawn.push((x, y));
+                }
+            }
+        }
+    }
     legend(&plot, p, &drawn, (pw as i32, ph as i32))?;
     Ok(())
 }
@@ -611,7 +650,8 @@ fn place_labels<DB: DrawingBackend>(
     plot: &DrawingArea<DB, Shift>,
     labels: Vec<Placed>,
     pw: i32,
-) -> Result<(), String> {
+) -> Result<Vec<(i32, i32, i32, i32)>, String> {
+    let mut boxes = Vec::new();
     let style = font(ANNOTATION_PX);
     let row_h = (ANNOTATION_PX * 1.05).round() as i32;
     let mut rows: [Vec<(i32, i32)>; 3] = Default::default();
@@ -629,6 +669,7 @@ fn place_labels<DB: DrawingBackend>(
         };
         rows[row].push(span);
         let y = 3 + row as i32 * row_h;
+        boxes.push((x - 2, y - 1, x + w + 2, y + row_h - 1));
         plot.draw(&Rectangle::new(
             [(x - 2, y - 1), (x + w + 2, y + row_h - 1)],
             WHITE.mix(0.75).filled(),
@@ -641,7 +682,7 @@ fn place_labels<DB: DrawingBackend>(
         ))
         .map_err(err)?;
     }
-    Ok(())
+    Ok(boxes)
 }
 
 /// The legend box: named series only, in the requested corner or, for [`LegendPos::Best`], the
