@@ -6,15 +6,15 @@
 use super::{Failure, plot_failure};
 use adcs_attitude::{from_thesis, rotation_angle};
 use adcs_environment::{Epoch, frames, gmst_rad};
-use adcs_plot::{
-    Axis, Figure, LegendPos, LineStyle, Marker, PALETTE, Panel, RefLine, Rgb, Series, Shade, to_png,
-    to_svg,
-};
 use adcs_messages::{ModeState, SensorFrame};
+use adcs_plot::{
+    Axis, Figure, LegendPos, LineStyle, Marker, PALETTE, Panel, RefLine, Rgb, Series, Shade,
+    to_png, to_svg,
+};
 use adcs_runtime::replay::{META_SCENARIO_TOML, for_each_message};
 use adcs_runtime::scenario::{Scenario, TimelineEvent};
-use adcs_runtime::views;
 use adcs_runtime::summary::euler123_in_lvlh_rad;
+use adcs_runtime::views;
 use clap::Args;
 use nalgebra::Vector3;
 use serde_json::Value;
@@ -155,7 +155,11 @@ fn read(path: &Path) -> Result<Record, Failure> {
                         .take_while(|&b| b != 0)
                         .filter_map(|b| char::from_u32(b as u32))
                         .collect();
-                    let name = if name.is_empty() { format!("wheel {id}") } else { name };
+                    let name = if name.is_empty() {
+                        format!("wheel {id}")
+                    } else {
+                        name
+                    };
                     let what = match change {
                         0 => "joins",
                         1 => "leaves",
@@ -399,10 +403,9 @@ fn events(rec: &Record) -> Vec<Event> {
     if let Some(sc) = &rec.scenario {
         for e in &sc.timeline {
             let (label, colour) = match e {
-                TimelineEvent::FailWheel { wheel, mode, .. } => (
-                    format!("{wheel} fails ({})", name(mode)),
-                    Rgb::VERMILLION,
-                ),
+                TimelineEvent::FailWheel { wheel, mode, .. } => {
+                    (format!("{wheel} fails ({})", name(mode)), Rgb::VERMILLION)
+                }
                 TimelineEvent::RecoverWheel { wheel, .. } => {
                     (format!("{wheel} recovers"), Rgb::GREEN)
                 }
@@ -487,7 +490,11 @@ impl Overlay {
         let sar = bands(t, |i| at(&rec.sar, i));
         // The main machine's "no power" children (a12 survival detumbling, a22/a32/a42).
         let low: Vec<bool> = (0..n)
-            .map(|i| rec.main_mode.get(i).is_some_and(|m| *m >= 10 && m % 10 == 2))
+            .map(|i| {
+                rec.main_mode
+                    .get(i)
+                    .is_some_and(|m| *m >= 10 && m % 10 == 2)
+            })
             .collect();
         let low_power = bands(t, |i| low[i]);
         let mut events = events(rec);
@@ -629,13 +636,18 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
     )
     .legend(LegendPos::None);
     let state = overlay.apply(state, true)?;
-    let fig = Figure::new(1100, 450 + 40 * modes.len().min(10) as u32 + 200, "Attitude in LVLH with modes")
-        .map_err(plot_failure)?
-        .panel(euler)
-        .panel(state);
+    let fig = Figure::new(
+        1100,
+        450 + 40 * modes.len().min(10) as u32 + 200,
+        "Attitude in LVLH with modes",
+    )
+    .map_err(plot_failure)?
+    .panel(euler)
+    .panel(state);
     out.push((
         save(&fig, dir, "euler_lvlh")?,
-        "Attitude in LVLH (1-2-3 Euler) with the main-state bands; the main state as a timeline".into(),
+        "Attitude in LVLH (1-2-3 Euler) with the main-state bands; the main state as a timeline"
+            .into(),
     ));
 
     // Control and estimation errors, and ε (figs 82–83).
@@ -758,7 +770,11 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
             .with_range(0.0, 105.0)
             .map_err(plot_failure)?,
     )
-    .series(series("state of charge", t, &soc)?.width_px(2.0).map_err(plot_failure)?)
+    .series(
+        series("state of charge", t, &soc)?
+            .width_px(2.0)
+            .map_err(plot_failure)?,
+    )
     .legend(LegendPos::None);
     if soc.iter().all(|v| v.is_nan()) {
         battery = battery.title(NO_DATA);
@@ -771,7 +787,10 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
     for (level, label, colour) in [
         (
             machines.battery_low,
-            format!("battery_low {:.0} %: survival", machines.battery_low * 100.0),
+            format!(
+                "battery_low {:.0} %: survival",
+                machines.battery_low * 100.0
+            ),
             Rgb::VERMILLION,
         ),
         (

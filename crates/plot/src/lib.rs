@@ -77,8 +77,8 @@ use plotters::prelude::{BitMapBackend, IntoDrawingArea, SVGBackend};
 pub fn to_svg(fig: &Figure) -> Result<String, PlotError> {
     let mut out = String::new();
     {
-        let root = SVGBackend::with_string(&mut out, (fig.width_px, fig.height_px))
-            .into_drawing_area();
+        let root =
+            SVGBackend::with_string(&mut out, (fig.width_px, fig.height_px)).into_drawing_area();
         render::draw(&root, fig).map_err(PlotError::Render)?;
     }
     Ok(out)
@@ -98,7 +98,9 @@ pub fn to_png(fig: &Figure) -> Result<Vec<u8>, PlotError> {
         enc.set_color(png::ColorType::Rgb);
         enc.set_depth(png::BitDepth::Eight);
         enc.set_compression(png::Compression::Balanced);
-        let mut writer = enc.write_header().map_err(|e| PlotError::Png(e.to_string()))?;
+        let mut writer = enc
+            .write_header()
+            .map_err(|e| PlotError::Png(e.to_string()))?;
         writer
             .write_image_data(&rgb)
             .map_err(|e| PlotError::Png(e.to_string()))?;

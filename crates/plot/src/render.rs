@@ -82,8 +82,15 @@ pub(crate) fn draw<DB: DrawingBackend>(
     };
     let (rows, cols) = fig.layout();
     let cells = body.split_evenly((rows, cols));
+    // One y label width for every panel, so that stacked plot areas line up.
+    let y_area = fig
+        .panels
+        .iter()
+        .map(|p| y_label_area(&body, p))
+        .max()
+        .unwrap_or(0);
     for (panel, cell) in fig.panels.iter().zip(&cells) {
-        draw_panel(cell, panel)?;
+        draw_panel(cell, panel, y_area)?;
     }
     root.present().map_err(err)?;
     Ok(())
@@ -171,7 +178,30 @@ fn prepare(p: &Panel) -> Prepared {
     }
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), String> {
+/// Width in px of the area left of a panel's plot: tick labels (the widest named tick, or room
+/// for numbers) and the axis description.
+fn y_label_area<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> i32 {
+    let tick_w = if p.y.ticks.is_empty() {
+        62
+    } else {
+        p.y.ticks
+            .iter()
+            .map(|(_, s)| {
+                area.estimate_text_size(s, &font(TICK_PX))
+                    .map_or(0, |d| d.0)
+            })
+            .max()
+            .unwrap_or(0) as i32
+            + 14
+    };
+    tick_w + if p.y.label.is_empty() { 4 } else { 26 }
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+    y_area: i32,
+) -> Result<(), String> {
     let (w, h) = area.dim_in_pixel();
     // Too small for axes: leave the cell blank rather than fail.
     if w < 160 || h < 110 {
@@ -181,12 +211,17 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
     let (x0, x1) = (from_axis(r.x.0, p.x.scale), from_axis(r.x.1, p.x.scale));
     let (y0, y1) = (from_axis(r.y.0, p.y.scale), from_axis(r.y.1, p.y.scale));
     match (p.x.scale, p.y.scale) {
-        (Scale::Linear, Scale::Linear) => chart(area, p, &r, x0..x1, y0..y1),
-        (Scale::Linear, Scale::Log10) => chart(area, p, &r, x0..x1, (y0..y1).log_scale()),
-        (Scale::Log10, Scale::Linear) => chart(area, p, &r, (x0..x1).log_scale(), y0..y1),
-        (Scale::Log10, Scale::Log10) => {
-            chart(area, p, &r, (x0..x1).log_scale(), (y0..y1).log_scale())
-        }
+        (Scale::Linear, Scale::Linear) => chart(area, p, &r, y_area, x0..x1, y0..y1),
+        (Scale::Linear, Scale::Log10) => chart(area, p, &r, y_area, x0..x1, (y0..y1).log_scale()),
+        (Scale::Log10, Scale::Linear) => chart(area, p, &r, y_area, (x0..x1).log_scale(), y0..y1),
+        (Scale::Log10, Scale::Log10) => chart(
+            area,
+            p,
+            &r,
+            y_area,
+            (x0..x1).log_scale(),
+            (y0..y1).log_scale(),
+        ),
     }
 }
 
@@ -266,6 +301,7 @@ fn chart<DB, X, Y>(
     area: &DrawingArea<DB, Shift>,
     p: &Panel,
     r: &Prepared,
+    y_area: i32,
     xs: X,
     ys: Y,
 ) -> Result<(), String>
@@ -276,18 +312,6 @@ where
     X::CoordDescType: Ranged<ValueType = f64> + ValueFormatter<f64>,
     Y::CoordDescType: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    // Width of the y tick labels: the widest custom tick, or a fixed width for numbers.
-    let tick_w = if p.y.ticks.is_empty() {
-        62
-    } else {
-        p.y.ticks
-            .iter()
-            .map(|(_, s)| area.estimate_text_size(s, &font(TICK_PX)).map_or(0, |d| d.0))
-            .max()
-            .unwrap_or(0) as i32
-            + 14
-    };
-    let y_area = tick_w + if p.y.label.is_empty() { 4 } else { 26 };
     let mut builder = ChartBuilder::on(area);
     builder
         .margin_top(8)
@@ -402,10 +426,13 @@ where
     // Reference lines; the boxes of their labels are kept clear of the legend.
     let mut obstacles: Vec<(i32, i32, i32, i32)> = Vec::new();
     for rl in &p.ref_lines {
-        if !plottable(rl.value, match rl.orientation {
-            crate::model::Orientation::Horizontal => p.y.scale,
-            crate::model::Orientation::Vertical => p.x.scale,
-        }) {
+        if !plottable(
+            rl.value,
+            match rl.orientation {
+                crate::model::Orientation::Horizontal => p.y.scale,
+                crate::model::Orientation::Vertical => p.x.scale,
+            },
+        ) {
             continue;
         }
         let style = rgb(rl.color).stroke_width(1);
@@ -495,8 +522,7 @@ where
                 Ok(())
             };
             for ((&x, &lo), &hi) in s.x.iter().zip(&b.lower).zip(&b.upper) {
-                if plottable(x, p.x.scale) && plottable(lo, p.y.scale) && plottable(hi, p.y.scale)
-                {
+                if plottable(x, p.x.scale) && plottable(lo, p.y.scale) && plottable(hi, p.y.scale) {
                     run.push((
                         to_axis(x, p.x.scale),
                         to_axis(lo, p.y.scale),
@@ -604,7 +630,12 @@ fn stroke<DB: DrawingBackend>(
             .draw(&PathElement::new(px.to_vec(), style))
             .map_err(err),
         LineStyle::Dashed => plot
-            .draw(&DashedPathElement::new(px.to_vec(), 4 * w + 2, 3 * w, style))
+            .draw(&DashedPathElement::new(
+                px.to_vec(),
+                4 * w + 2,
+                3 * w,
+                style,
+            ))
             .map_err(err),
         LineStyle::Dotted => plot
             .draw(&DashedPathElement::new(px.to_vec(), w.max(2), 3 * w, style))
@@ -620,9 +651,7 @@ fn draw_marker<DB: DrawingBackend>(
 ) -> Result<(), String> {
     match marker {
         Marker::None => Ok(()),
-        Marker::Circle => plot
-            .draw(&Circle::new(c, 3, colour.filled()))
-            .map_err(err),
+        Marker::Circle => plot.draw(&Circle::new(c, 3, colour.filled())).map_err(err),
         Marker::Square => plot
             .draw(&Rectangle::new(
                 [(c.0 - 3, c.1 - 3), (c.0 + 3, c.1 + 3)],

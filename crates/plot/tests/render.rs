@@ -28,7 +28,11 @@ fn placed_texts(svg: &str) -> Vec<(i64, i64, String)> {
         .filter(|n| n.has_tag_name("text"))
         .map(|n| {
             let num = |a: &str| n.attribute(a).and_then(|v| v.parse().ok()).unwrap_or(-1);
-            (num("x"), num("y"), n.text().unwrap_or("").trim().to_string())
+            (
+                num("x"),
+                num("y"),
+                n.text().unwrap_or("").trim().to_string(),
+            )
         })
         .collect()
 }
@@ -203,7 +207,10 @@ fn fixed_range_clips_all_geometry_to_the_figure() {
     let v = vertices(&svg);
     assert!(!v.is_empty());
     for (x, y) in v {
-        assert!((0.0..=400.0).contains(&x) && (0.0..=300.0).contains(&y), "({x}, {y})");
+        assert!(
+            (0.0..=400.0).contains(&x) && (0.0..=300.0).contains(&y),
+            "({x}, {y})"
+        );
     }
 }
 
@@ -213,12 +220,22 @@ fn shade_labels_never_share_a_place() {
     let mut p = Panel::new(Axis::linear("t"), Axis::linear("y"))
         .series(Series::new("", vec![0.0, 10.0], vec![0.0, 1.0]).unwrap())
         .legend(LegendPos::None);
-    for (k, name) in ["a1 detumbling", "a20 regulation", "a41 ready", "a42 no power"]
-        .iter()
-        .enumerate()
+    for (k, name) in [
+        "a1 detumbling",
+        "a20 regulation",
+        "a41 ready",
+        "a42 no power",
+    ]
+    .iter()
+    .enumerate()
     {
         let x = 1.0 + 0.01 * k as f64;
-        p = p.shade(Shade::new(x, x + 0.5).unwrap().label(*name).color(Rgb::ORANGE));
+        p = p.shade(
+            Shade::new(x, x + 0.5)
+                .unwrap()
+                .label(*name)
+                .color(Rgb::ORANGE),
+        );
     }
     let svg = to_svg(&Figure::new(600, 300, "").unwrap().panel(p)).unwrap();
     let placed: Vec<(i64, i64, String)> = placed_texts(&svg)
@@ -237,7 +254,11 @@ fn named_ticks_replace_numbers() {
         Axis::linear("t"),
         Axis::linear("").with_ticks([(0.5, "gyro".to_string()), (2.0, "star tracker".into())]),
     )
-    .series(Series::new("", vec![0.0, 1.0], vec![0.0, 2.5]).unwrap().step());
+    .series(
+        Series::new("", vec![0.0, 1.0], vec![0.0, 2.5])
+            .unwrap()
+            .step(),
+    );
     let svg = to_svg(&Figure::new(500, 300, "").unwrap().panel(p)).unwrap();
     let t = texts(&svg);
     assert!(t.iter().any(|s| s == "gyro") && t.iter().any(|s| s == "star tracker"));
