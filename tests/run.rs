@@ -196,7 +196,9 @@ fn report_writes_every_figure_and_an_html_page() {
     for stem in [
         "euler_lvlh",
         "errors",
+        "control_laws",
         "sensors",
+        "battery",
         "rates_eclipse",
         "wheels",
         "ground_track",
@@ -218,6 +220,20 @@ fn report_writes_every_figure_and_an_html_page() {
         assert!(
             html.contains(&format!("{stem}.png")),
             "{stem} missing from index.html"
+        );
+    }
+    // The figures name what they show: sensors on the timeline's axis, the main state, and
+    // the scenario's wheel events as markers on the time plots.
+    let svg = |stem: &str| std::fs::read_to_string(report.join(format!("{stem}.svg"))).unwrap();
+    assert!(svg("sensors").contains("star tracker"), "sensor names");
+    assert!(
+        svg("euler_lvlh").contains("a20 regulation possible"),
+        "state names"
+    );
+    for stem in ["wheels", "errors", "sensors"] {
+        assert!(
+            svg(stem).contains("rw5 joins") && svg(stem).contains("rw3 leaves"),
+            "{stem}: wheel events"
         );
     }
     // The summary is tables a person reads, not summary.json: the errors and the run's steps.

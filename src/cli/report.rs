@@ -636,14 +636,10 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
     )
     .legend(LegendPos::None);
     let state = overlay.apply(state, true)?;
-    let fig = Figure::new(
-        1100,
-        450 + 40 * modes.len().min(10) as u32 + 200,
-        "Attitude in LVLH with modes",
-    )
-    .map_err(plot_failure)?
-    .panel(euler)
-    .panel(state);
+    let fig = Figure::new(1100, 800, "Attitude in LVLH with modes")
+        .map_err(plot_failure)?
+        .panel(euler)
+        .panel(state);
     out.push((
         save(&fig, dir, "euler_lvlh")?,
         "Attitude in LVLH (1-2-3 Euler) with the main-state bands; the main state as a timeline"

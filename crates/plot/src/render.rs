@@ -409,7 +409,8 @@ where
         let (pa, _) = map.px((a, r.y.1));
         let (pb, _) = map.px((b, r.y.1));
         plot.draw(&Rectangle::new(
-            [(pa, 0), (pb.max(pa + 1), ph as i32)],
+            // At least 3 px, so that a 60 s SAR scan shows on a 36 h axis.
+            [(pa, 0), (pb.max(pa + 3), ph as i32)],
             rgb(s.color).mix(0.18).filled(),
         ))
         .map_err(err)?;
@@ -555,7 +556,9 @@ where
                 for piece in clip_polyline(run, &frame) {
                     let px = dedup_pixels(piece.iter().map(|&q| map.px(q)));
                     drawn.extend(sample(&px));
-                    stroke(&plot, &px, s.line, width, colour.stroke_width(width))?;
+                    for part in split_sharp(px) {
+                        stroke(&plot, &part, s.line, width, colour.stroke_width(width))?;
+                    }
                 }
             }
         }
@@ -597,6 +600,33 @@ fn dedup_pixels(it: impl Iterator<Item = (i32, i32)>) -> Vec<(i32, i32)> {
         if out.last() != Some(&q) {
             out.push(q);
         }
+    }
+    out
+}
+
+/// Splits a pixel polyline at turns sharper than 120°. plotters strokes wide lines with mitred
+/// joins, whose spike grows as 1/sin(θ/2) for a turn of 180° − θ: a tumbling attitude's
+/// ±180° wraps would otherwise draw spikes far outside the plot. Splitting bounds the miter at
+/// twice the line width.
+fn split_sharp(px: Vec<(i32, i32)>) -> Vec<Vec<(i32, i32)>> {
+    let mut out = Vec::new();
+    let mut cur: Vec<(i32, i32)> = Vec::new();
+    for (i, &b) in px.iter().enumerate() {
+        cur.push(b);
+        if i == 0 || i + 1 == px.len() {
+            continue;
+        }
+        let (a, c) = (px[i - 1], px[i + 1]);
+        let v1 = (f64::from(b.0 - a.0), f64::from(b.1 - a.1));
+        let v2 = (f64::from(c.0 - b.0), f64::from(c.1 - b.1));
+        let n = (v1.0.hypot(v1.1) * v2.0.hypot(v2.1)).max(1e-12);
+        if (v1.0 * v2.0 + v1.1 * v2.1) / n < -0.5 {
+            out.push(std::mem::take(&mut cur));
+            cur.push(b);
+        }
+    }
+    if cur.len() >= 2 {
+        out.push(cur);
     }
     out
 }
@@ -824,6 +854,16 @@ mod tests {
         assert_eq!(format_log(3e-4, 3.0), "");
         assert_eq!(format_log(3e-4, 1.0), "3·10⁻⁴");
         assert_eq!(format_log(0.03, 1.0), "0.03");
+    }
+
+    #[test]
+    fn sharp_turns_split_the_line() {
+        let zigzag = vec![(0, 0), (10, 0), (0, 1), (10, 2)];
+        let parts = split_sharp(zigzag);
+        assert_eq!(parts.len(), 3);
+        assert!(parts.iter().all(|p| p.len() == 2));
+        let gentle = vec![(0, 0), (10, 0), (20, 5), (30, 5)];
+        assert_eq!(split_sharp(gentle).len(), 1);
     }
 
     #[test]
