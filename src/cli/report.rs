@@ -540,6 +540,35 @@ impl Overlay {
     }
 }
 
+/// A timeline panel with one named row per entry of `rows` (row k at y = k, first at the
+/// bottom) for [`bar`] series.
+fn gantt(x: Axis, rows: &[String]) -> Result<Panel, Failure> {
+    Ok(Panel::new(
+        x,
+        Axis::linear("")
+            .with_range(-0.6, rows.len() as f64 - 0.1)
+            .map_err(plot_failure)?
+            .with_ticks(rows.iter().enumerate().map(|(k, n)| (k as f64, n.clone()))),
+    )
+    .legend(LegendPos::None))
+}
+
+/// Row `row` of a [`gantt`] panel: a thick bar over each interval of `on`, at least 1/800 of
+/// the time axis wide so that a single step shows.
+fn bar(row: usize, on: &[(f64, f64)], t: &[f64]) -> Result<Series, Failure> {
+    let span = t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
+    let mut xs = Vec::with_capacity(on.len() * 3);
+    let mut ys = Vec::with_capacity(on.len() * 3);
+    for &(a, b) in on {
+        xs.extend([a, b.max(a + span / 800.0), f64::NAN]);
+        ys.extend([row as f64, row as f64, f64::NAN]);
+    }
+    Series::new("", xs, ys)
+        .map_err(plot_failure)?
+        .width_px(8.0)
+        .map_err(plot_failure)
+}
+
 /// Titles a log-axis panel "no data" when `y` has no finite positive value (ε without an
 /// estimator).
 fn no_data_title(panel: Panel, y: &[f64]) -> Panel {
@@ -683,28 +712,12 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
         "Control and estimation errors with the requirements; ε timeline".into(),
     ));
 
-    // Control laws in force and ε (fig. 82): one on/off row per law, from the mode flags.
-    let mut laws = Panel::new(
-        x(),
-        Axis::linear("")
-            .with_range(-0.3, FLAG_LAWS.len() as f64 * 1.5 + 0.3)
-            .map_err(plot_failure)?
-            .with_ticks(
-                FLAG_LAWS
-                    .iter()
-                    .enumerate()
-                    .map(|(k, (_, name))| (k as f64 * 1.5 + 0.5, name.to_string())),
-            ),
-    )
-    .title("control law in force (upper level: on)")
-    .legend(LegendPos::None);
+    // Control laws in force and ε (fig. 82): one bar per law where its mode flag is set.
+    let law_names: Vec<String> = FLAG_LAWS.iter().map(|(_, n)| n.to_string()).collect();
+    let mut laws = gantt(x(), &law_names)?.title("control law in force");
     for (k, (bit, _)) in FLAG_LAWS.iter().enumerate() {
-        let y: Vec<f64> = rec
-            .mode_flags
-            .iter()
-            .map(|f| k as f64 * 1.5 + f64::from(u8::from(f & bit != 0)))
-            .collect();
-        laws = laws.series(series("", t, &y)?.step().color(PALETTE[k]));
+        let on = bands(t, |i| rec.mode_flags[i] & bit != 0);
+        laws = laws.series(bar(k, &on, t)?.color(PALETTE[k]));
     }
     let laws = overlay.apply(laws, true)?;
     let eps = Panel::new(x(), Axis::log10("ε = 1000·trace(P)"))
@@ -730,27 +743,11 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
         "outer magnetometer",
         "star tracker",
     ];
-    let mut timeline = Panel::new(
-        x(),
-        Axis::linear("")
-            .with_range(-0.3, names.len() as f64 * 1.5 + 0.3)
-            .map_err(plot_failure)?
-            .with_ticks(
-                names
-                    .iter()
-                    .enumerate()
-                    .map(|(k, n)| (k as f64 * 1.5 + 0.5, n.to_string())),
-            ),
-    )
-    .title("measurement valid (upper level) per sensor")
-    .legend(LegendPos::None);
-    for (bit, _) in names.iter().enumerate() {
-        let y: Vec<f64> = rec
-            .sensors_valid
-            .iter()
-            .map(|v| bit as f64 * 1.5 + f64::from(u8::from(v & (1 << bit) != 0)))
-            .collect();
-        timeline = timeline.series(series("", t, &y)?.step().color(PALETTE[bit % 6]));
+    let sensor_names: Vec<String> = names.iter().map(|n| n.to_string()).collect();
+    let mut timeline = gantt(x(), &sensor_names)?.title("measurement valid");
+    for bit in 0..names.len() {
+        let on = bands(t, |i| rec.sensors_valid[i] & (1 << bit) != 0);
+        timeline = timeline.series(bar(bit, &on, t)?.color(PALETTE[bit % 6]));
     }
     let timeline = overlay.apply(timeline, true)?;
     let fig = Figure::new(1100, 600, "Sensors producing measurements")

@@ -426,6 +426,7 @@ where
 
     // Reference lines; the boxes of their labels are kept clear of the legend.
     let mut obstacles: Vec<(i32, i32, i32, i32)> = Vec::new();
+    let mut late: Vec<(String, (i32, i32, i32, i32), RGBColor)> = Vec::new();
     for rl in &p.ref_lines {
         if !plottable(
             rl.value,
@@ -474,12 +475,8 @@ where
                         (left - 12 - w, above.1, left - 12, above.3)
                     };
                     obstacles.push(b);
-                    plot.draw(&Text::new(
-                        rl.label.clone(),
-                        (b.2, b.3),
-                        text_style(ANNOTATION_PX, rgb(rl.color), HPos::Right, VPos::Bottom),
-                    ))
-                    .map_err(err)?;
+                    // Written after the series, on a light box, so data do not hide it.
+                    late.push((rl.label.clone(), b, rgb(rl.color)));
                 }
             }
             crate::model::Orientation::Vertical => {
@@ -574,6 +571,19 @@ where
     }
 
     // Labels at the top of the plot, on up to three rows, never over each other.
+    for (text, b, colour) in late {
+        plot.draw(&Rectangle::new(
+            [(b.0 - 2, b.1 - 1), (b.2 + 2, b.3 + 1)],
+            WHITE.mix(0.75).filled(),
+        ))
+        .map_err(err)?;
+        plot.draw(&Text::new(
+            text,
+            (b.2, b.3),
+            text_style(ANNOTATION_PX, colour, HPos::Right, VPos::Bottom),
+        ))
+        .map_err(err)?;
+    }
     obstacles.extend(place_labels(&plot, labels, pw as i32)?);
     // Text is worse to cover than data: each label box counts as a dense patch of points.
     for (x0, y0, x1, y1) in obstacles {
