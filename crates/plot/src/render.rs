@@ -235,12 +235,11 @@ pub fn format_linear(v: f64) -> String {
     let s = if (1e-3..1e6).contains(&a) {
         let decimals = (5 - a.log10().floor() as i32).clamp(0, 9) as usize;
         let s = format!("{a:.decimals$}");
-        let s = if s.contains('.') {
+        if s.contains('.') {
             s.trim_end_matches('0').trim_end_matches('.').to_string()
         } else {
             s
-        };
-        s
+        }
     } else {
         let e = a.log10().floor();
         let m = a / 10f64.powf(e);
@@ -276,6 +275,9 @@ fn format_log(v: f64, decades: f64) -> String {
         String::new()
     }
 }
+
+/// A pixel rectangle `(x0, y0, x1, y1)` in the plotting area.
+type PixelBox = (i32, i32, i32, i32);
 
 /// Pixel position of an axis-space point inside the plotting area.
 struct PixelMap {
@@ -425,8 +427,8 @@ where
     }
 
     // Reference lines; the boxes of their labels are kept clear of the legend.
-    let mut obstacles: Vec<(i32, i32, i32, i32)> = Vec::new();
-    let mut late: Vec<(String, (i32, i32, i32, i32), RGBColor)> = Vec::new();
+    let mut obstacles: Vec<PixelBox> = Vec::new();
+    let mut late: Vec<(String, PixelBox, RGBColor)> = Vec::new();
     for rl in &p.ref_lines {
         if !plottable(
             rl.value,
@@ -454,7 +456,7 @@ where
                     let right = pw as i32 - 4;
                     // Above the line at the right end; else below it; else further left, clear
                     // of the labels already there (lines close together on a log axis).
-                    let free = |b: &(i32, i32, i32, i32), taken: &[(i32, i32, i32, i32)]| {
+                    let free = |b: &PixelBox, taken: &[PixelBox]| {
                         taken
                             .iter()
                             .all(|o| b.2 <= o.0 || b.0 >= o.2 || b.3 <= o.1 || b.1 >= o.3)
@@ -719,7 +721,7 @@ fn place_labels<DB: DrawingBackend>(
     plot: &DrawingArea<DB, Shift>,
     labels: Vec<Placed>,
     pw: i32,
-) -> Result<Vec<(i32, i32, i32, i32)>, String> {
+) -> Result<Vec<PixelBox>, String> {
     let mut boxes = Vec::new();
     let style = font(ANNOTATION_PX);
     let row_h = (ANNOTATION_PX * 1.05).round() as i32;
