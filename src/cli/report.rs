@@ -476,7 +476,7 @@ fn words(v: &dyn std::fmt::Debug) -> String {
 }
 
 /// What every time plot carries besides its data: the SAR scan windows and the low-power
-/// periods as shaded bands (`shades`), and the events as labelled vertical lines.
+/// periods as shaded bands, and the events as labelled vertical lines.
 struct Overlay {
     sar: Vec<(f64, f64)>,
     low_power: Vec<(f64, f64)>,
@@ -508,24 +508,22 @@ impl Overlay {
         }
     }
 
-    fn apply(&self, mut panel: Panel, shades: bool) -> Result<Panel, Failure> {
-        if shades {
-            for (k, (a, b)) in self.sar.iter().enumerate() {
-                let mut s = Shade::new(*a, *b).map_err(plot_failure)?.color(Rgb::GREEN);
-                if k == 0 {
-                    s = s.label("SAR scan");
-                }
-                panel = panel.shade(s);
+    fn apply(&self, mut panel: Panel) -> Result<Panel, Failure> {
+        for (k, (a, b)) in self.sar.iter().enumerate() {
+            let mut s = Shade::new(*a, *b).map_err(plot_failure)?.color(Rgb::GREEN);
+            if k == 0 {
+                s = s.label("SAR scan");
             }
-            for (k, (a, b)) in self.low_power.iter().enumerate() {
-                let mut s = Shade::new(*a, *b)
-                    .map_err(plot_failure)?
-                    .color(Rgb::VERMILLION);
-                if k == 0 {
-                    s = s.label("low power");
-                }
-                panel = panel.shade(s);
+            panel = panel.shade(s);
+        }
+        for (k, (a, b)) in self.low_power.iter().enumerate() {
+            let mut s = Shade::new(*a, *b)
+                .map_err(plot_failure)?
+                .color(Rgb::VERMILLION);
+            if k == 0 {
+                s = s.label("low power");
             }
+            panel = panel.shade(s);
         }
         for e in &self.events {
             panel = panel.ref_line(
@@ -640,7 +638,7 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
             euler = euler.shade(shade);
         }
     }
-    let euler = overlay.apply(euler, false)?;
+    let euler = overlay.apply(euler)?;
     let row_of = |m: u32| modes.iter().position(|x| *x == m).unwrap_or(0) as f64;
     let state_y: Vec<f64> = rec.main_mode.iter().map(|m| row_of(*m)).collect();
     let state = Panel::new(
@@ -664,7 +662,7 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
             .map_err(plot_failure)?,
     )
     .legend(LegendPos::None);
-    let state = overlay.apply(state, true)?;
+    let state = overlay.apply(state)?;
     let fig = Figure::new(1100, 800, "Attitude in LVLH with modes")
         .map_err(plot_failure)?
         .panel(euler)
@@ -698,11 +696,11 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
                 .color(colour),
         );
     }
-    let errors = overlay.apply(errors, true)?;
+    let errors = overlay.apply(errors)?;
     let eps = Panel::new(x(), Axis::log10("ε = 1000·trace(P)"))
         .series(series("ε", t, &rec.epsilon)?)
         .legend(LegendPos::None);
-    let eps = overlay.apply(no_data_title(eps, &rec.epsilon), true)?;
+    let eps = overlay.apply(no_data_title(eps, &rec.epsilon))?;
     let fig = Figure::new(1100, 800, "Control and estimation errors, ε (eq. 180)")
         .map_err(plot_failure)?
         .panel(errors)
@@ -719,11 +717,11 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
         let on = bands(t, |i| rec.mode_flags[i] & bit != 0);
         laws = laws.series(bar(k, &on, t)?.color(PALETTE[k]));
     }
-    let laws = overlay.apply(laws, true)?;
+    let laws = overlay.apply(laws)?;
     let eps = Panel::new(x(), Axis::log10("ε = 1000·trace(P)"))
         .series(series("ε", t, &rec.epsilon)?)
         .legend(LegendPos::None);
-    let eps = overlay.apply(no_data_title(eps, &rec.epsilon), true)?;
+    let eps = overlay.apply(no_data_title(eps, &rec.epsilon))?;
     let fig = Figure::new(1100, 800, "Control laws and ε")
         .map_err(plot_failure)?
         .panel(laws)
@@ -749,7 +747,7 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
         let on = bands(t, |i| rec.sensors_valid[i] & (1 << bit) != 0);
         timeline = timeline.series(bar(bit, &on, t)?.color(PALETTE[bit % 6]));
     }
-    let timeline = overlay.apply(timeline, true)?;
+    let timeline = overlay.apply(timeline)?;
     let fig = Figure::new(1100, 600, "Sensors producing measurements")
         .map_err(plot_failure)?
         .panel(timeline);
@@ -803,7 +801,7 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
                 .line(LineStyle::Dashed),
         );
     }
-    let battery = overlay.apply(battery, true)?;
+    let battery = overlay.apply(battery)?;
     let mut eclipse = Panel::new(x(), Axis::linear("true body rate [°/s]"));
     for (i, name) in ["ωx", "ωy", "ωz"].iter().enumerate() {
         eclipse = eclipse.series(series(name, t, &rec.rate_deg_s[i])?);
@@ -819,15 +817,16 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
 
     // Body rates and eclipse (fig. 85).
     let mut rates = eclipse;
-    for (a, b) in bands(t, |i| rec.eclipse[i] > 0.5) {
-        rates = rates.shade(
-            Shade::new(a, b)
-                .map_err(plot_failure)?
-                .label("eclipse")
-                .color(Rgb::GREY),
-        );
+    // Eclipses recur every orbit: one label says what the grey bands are.
+    for (k, (a, b)) in bands(t, |i| rec.eclipse[i] > 0.5).into_iter().enumerate() {
+        let shade = Shade::new(a, b).map_err(plot_failure)?.color(Rgb::GREY);
+        rates = rates.shade(if k == 0 {
+            shade.label("eclipse")
+        } else {
+            shade
+        });
     }
-    let rates = overlay.apply(rates, false)?;
+    let rates = overlay.apply(rates)?;
     let fig = Figure::new(1100, 500, "Body rates and eclipse")
         .map_err(plot_failure)?
         .panel(rates);
@@ -854,8 +853,8 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
     if rec.wheel_body.0.is_empty() {
         body = body.title(NO_DATA).legend(LegendPos::None);
     }
-    let wheels = overlay.apply(wheels, false)?;
-    let body = overlay.apply(body, false)?;
+    let wheels = overlay.apply(wheels)?;
+    let body = overlay.apply(body)?;
     let fig = Figure::new(1100, 800, "Reaction-wheel momentum")
         .map_err(plot_failure)?
         .panel(wheels)

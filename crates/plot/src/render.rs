@@ -422,6 +422,7 @@ where
                 x: pa + 3,
                 colour: RGBColor(0x30, 0x30, 0x30),
                 align: HPos::Left,
+                event: false,
             });
         }
     }
@@ -494,6 +495,7 @@ where
                         x: px + 3,
                         colour: rgb(rl.color),
                         align: HPos::Left,
+                        event: true,
                     });
                 }
             }
@@ -586,6 +588,8 @@ where
         ))
         .map_err(err)?;
     }
+    // Events (vertical reference lines) are placed before the labels of shaded bands.
+    labels.sort_by_key(|l| !l.event);
     obstacles.extend(place_labels(&plot, labels, pw as i32)?);
     // Text is worse to cover than data: each label box counts as a dense patch of points.
     for (x0, y0, x1, y1) in obstacles {
@@ -712,6 +716,8 @@ struct Placed {
     x: i32,
     colour: RGBColor,
     align: HPos,
+    /// A vertical reference line's label (placed first).
+    event: bool,
 }
 
 /// Writes the labels along the top of the plot: each on the first of three rows where it
