@@ -49,7 +49,9 @@
 //!   axis spans two decades or more); [`Axis::with_ticks`] names the ticks of a y axis instead
 //!   (a sensor timeline).
 //! * Labels of shaded bands and vertical reference lines are set along the top edge on up to
-//!   three rows and never over one another: a label with no free place is left out.
+//!   four rows and never over one another (a band's label may slide right within its band);
+//!   a label with no free place is left out. Horizontal reference lines label their right end,
+//!   above or below the line or further left, clear of each other; the legend avoids labels.
 //! * Determinism: the same figure gives the same SVG bytes and the same PNG pixels (tested);
 //!   plotters writes integer pixel coordinates.
 //!

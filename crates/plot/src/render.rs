@@ -420,6 +420,7 @@ where
             labels.push(Placed {
                 text: s.label.clone(),
                 x: pa + 3,
+                x_end: pb,
                 colour: RGBColor(0x30, 0x30, 0x30),
                 align: HPos::Left,
                 event: false,
@@ -493,6 +494,7 @@ where
                     labels.push(Placed {
                         text: rl.label.clone(),
                         x: px + 3,
+                        x_end: px + 3,
                         colour: rgb(rl.color),
                         align: HPos::Left,
                         event: true,
@@ -714,15 +716,18 @@ fn draw_marker<DB: DrawingBackend>(
 struct Placed {
     text: String,
     x: i32,
+    /// Right edge the label may slide to (a band's end; a line's label does not slide).
+    x_end: i32,
     colour: RGBColor,
     align: HPos,
     /// A vertical reference line's label (placed first).
     event: bool,
 }
 
-/// Writes the labels along the top of the plot: each on the first of three rows where it
-/// overlaps no label already placed, shifted left if it would leave the plot; a label with no
-/// free row is left out rather than printed over another.
+/// Writes the labels along the top of the plot: each on the first of four rows where it
+/// overlaps no label already placed (a band's label sliding right within its band to find
+/// room), shifted left if it would leave the plot; a label with no free place is left out
+/// rather than printed over another.
 fn place_labels<DB: DrawingBackend>(
     plot: &DrawingArea<DB, Shift>,
     labels: Vec<Placed>,
@@ -731,17 +736,29 @@ fn place_labels<DB: DrawingBackend>(
     let mut boxes = Vec::new();
     let style = font(ANNOTATION_PX);
     let row_h = (ANNOTATION_PX * 1.05).round() as i32;
-    let mut rows: [Vec<(i32, i32)>; 3] = Default::default();
+    let mut rows: [Vec<(i32, i32)>; 4] = Default::default();
     for l in labels {
         let w = plot
             .estimate_text_size(&l.text, &style)
             .map_or(l.text.chars().count() as i32 * 8, |d| d.0 as i32);
-        let x = l.x.min(pw - w - 3).max(2);
-        let span = (x - 3, x + w + 3);
-        let Some(row) = rows
-            .iter()
-            .position(|used| used.iter().all(|&(a, b)| span.1 <= a || span.0 >= b))
-        else {
+        let fit = |x: i32| x.min(pw - w - 3).max(2);
+        // A band's label may slide right inside its band, in 12 px steps, on the lowest row
+        // that has room.
+        let last = fit((l.x_end - w - 3).max(l.x));
+        let place = rows.iter().enumerate().find_map(|(row, used)| {
+            let mut x = fit(l.x);
+            loop {
+                let span = (x - 3, x + w + 3);
+                if used.iter().all(|&(a, b)| span.1 <= a || span.0 >= b) {
+                    return Some((row, x, span));
+                }
+                if x >= last {
+                    return None;
+                }
+                x = (x + 12).min(last);
+            }
+        });
+        let Some((row, x, span)) = place else {
             continue;
         };
         rows[row].push(span);

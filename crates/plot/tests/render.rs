@@ -216,7 +216,8 @@ fn fixed_range_clips_all_geometry_to_the_figure() {
 
 #[test]
 fn shade_labels_never_share_a_place() {
-    // Three bands at nearly the same x: their labels go on three rows; a fourth has no room.
+    // Five narrow bands at nearly the same x: their labels go on four rows; a fifth has no
+    // room. A wide band's label slides right within it, onto the first row.
     let mut p = Panel::new(Axis::linear("t"), Axis::linear("y"))
         .series(Series::new("", vec![0.0, 10.0], vec![0.0, 1.0]).unwrap())
         .legend(LegendPos::None);
@@ -225,6 +226,7 @@ fn shade_labels_never_share_a_place() {
         "a20 regulation",
         "a41 ready",
         "a42 no power",
+        "a12 survival",
     ]
     .iter()
     .enumerate()
@@ -242,10 +244,24 @@ fn shade_labels_never_share_a_place() {
         .into_iter()
         .filter(|(_, _, t)| t.starts_with('a'))
         .collect();
-    assert_eq!(placed.len(), 3, "{placed:?}");
+    assert_eq!(placed.len(), 4, "{placed:?}");
     let mut ys: Vec<i64> = placed.iter().map(|p| p.1).collect();
     ys.dedup();
-    assert_eq!(ys.len(), 3, "{placed:?}");
+    assert_eq!(ys.len(), 4, "{placed:?}");
+
+    let wide = Panel::new(Axis::linear("t"), Axis::linear("y"))
+        .series(Series::new("", vec![0.0, 10.0], vec![0.0, 1.0]).unwrap())
+        .legend(LegendPos::None)
+        .shade(Shade::new(1.0, 1.2).unwrap().label("a1 first"))
+        .shade(Shade::new(1.05, 9.0).unwrap().label("a41 wide"));
+    let svg = to_svg(&Figure::new(600, 300, "").unwrap().panel(wide)).unwrap();
+    let placed: Vec<(i64, i64, String)> = placed_texts(&svg)
+        .into_iter()
+        .filter(|(_, _, t)| t.starts_with('a'))
+        .collect();
+    assert_eq!(placed.len(), 2, "{placed:?}");
+    assert_eq!(placed[0].1, placed[1].1, "same row: {placed:?}");
+    assert!(placed[1].0 > placed[0].0 + 40, "slid right: {placed:?}");
 }
 
 #[test]
