@@ -873,7 +873,7 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
             .with_range(-90.0, 90.0)
             .map_err(plot_failure)?,
     )
-    .legend(LegendPos::None);
+    .legend(LegendPos::BottomLeft);
     let land: Value = serde_json::from_str(include_str!("data/land-110m.geojson"))
         .map_err(|e| Failure::Run(format!("embedded land outline: {e}")))?;
     for feature in land["features"].as_array().into_iter().flatten() {
@@ -924,7 +924,12 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
         Series::new("ground track", lon, lat)
             .map_err(plot_failure)?
             .color(Rgb::VERMILLION)
-            .width_px(2.0)
+            // Thin: a 36-hour track crosses the map 22 times.
+            .width_px(if rec.t_s.last().is_some_and(|&e| e > 4.0 * 3600.0) {
+                1.0
+            } else {
+                2.0
+            })
             .map_err(plot_failure)?,
     );
     if !rec.sar_lon_deg.is_empty() {
