@@ -263,13 +263,16 @@ pub fn superscript(n: i32) -> String {
     out
 }
 
-/// A log-axis tick: decades as `10ⁿ`; the minor ticks 2…9 unlabelled when the axis spans two
-/// decades or more, else their value.
+/// A log-axis tick: decades as `10ⁿ`; of the minor ticks 2…9, 2 and 5 are labelled when the
+/// axis spans less than 2.5 decades, none otherwise.
 fn format_log(v: f64, decades: f64) -> String {
     let e = v.log10();
     if (e - e.round()).abs() < 1e-9 {
-        format!("10{}", superscript(e.round() as i32))
-    } else if decades < 2.0 {
+        return format!("10{}", superscript(e.round() as i32));
+    }
+    let mantissa = v / 10f64.powf(e.floor());
+    let labelled = [2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 1e-6);
+    if decades < 2.5 && labelled {
         format_linear(v)
     } else {
         String::new()
@@ -349,10 +352,15 @@ where
             .bold_line_style(grid_bold)
             .light_line_style(grid_light)
             .axis_style(BLACK)
-            .x_labels(10)
+            // On a log axis, plotters gives the minor ticks 2…9 only when asked for many points.
+            .x_labels(if xscale == Scale::Linear { 10 } else { 40 })
             .x_max_light_lines(if xscale == Scale::Linear { 1 } else { 0 })
             .y_max_light_lines(if yscale == Scale::Linear { 1 } else { 0 })
-            .y_labels(if p.y.ticks.is_empty() { 8 } else { 0 });
+            .y_labels(match (p.y.ticks.is_empty(), yscale) {
+                (false, _) => 0,
+                (true, Scale::Linear) => 8,
+                (true, Scale::Log10) => 40,
+            });
         if !p.y.ticks.is_empty() {
             mesh.disable_y_mesh();
         }
@@ -887,8 +895,10 @@ mod tests {
         assert_eq!(format_linear(0.0), "0");
         assert_eq!(format_log(1e-4, 3.0), "10⁻⁴");
         assert_eq!(format_log(3e-4, 3.0), "");
-        assert_eq!(format_log(3e-4, 1.0), "3·10⁻⁴");
-        assert_eq!(format_log(0.03, 1.0), "0.03");
+        assert_eq!(format_log(3e-4, 1.0), "");
+        assert_eq!(format_log(2e-4, 1.0), "2·10⁻⁴");
+        assert_eq!(format_log(0.05, 1.0), "0.05");
+        assert_eq!(format_log(0.05, 3.0), "");
     }
 
     #[test]
