@@ -758,7 +758,8 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
     let mut battery = Panel::new(
         x(),
         Axis::linear("battery state of charge [%]")
-            .with_range(0.0, 105.0)
+            // Headroom above 100 % for the event labels.
+            .with_range(0.0, 122.0)
             .map_err(plot_failure)?,
     )
     .series(
