@@ -51,7 +51,7 @@ use adcs_environment::frames::{
 use adcs_environment::time::decimal_year;
 use adcs_messages::SensorFrame;
 use adcs_plant::Plant;
-use adcs_plot::{Axis, Figure, Panel, Series};
+use adcs_plot::{Axis, Figure, LegendPos, LineStyle, Panel, RefLine, Series};
 use adcs_runtime::scenario::Scenario;
 use clap::{Args, Subcommand};
 use nalgebra::{Matrix3, Vector3};
@@ -402,18 +402,60 @@ fn detumble(args: &DetumbleArgs) -> Result<(), Failure> {
         out.flush().map_err(|e| Failure::Run(e.to_string()))?;
     }
     if let Some(p) = &args.plot {
-        let mut top = Panel::new(Axis::linear("t [s]"), Axis::linear("|omega| [rad/s]"));
-        let mut bottom = Panel::new(Axis::linear("t [s]"), Axis::linear("energy [kJ x c]"));
-        for r in &results {
-            let t: Vec<f64> = r.trace.iter().map(|x| x.0).collect();
-            let w: Vec<f64> = r.trace.iter().map(|x| x.1).collect();
+        // The five |ω| curves lie on each other, wobbling at the tumbling rate: plot their
+        // one-orbit running means, and each law's difference from the first law's, so the laws
+        // can be told apart (line styles as well as colours).
+        const ORBIT_S: f64 = 5670.0;
+        let styles = [LineStyle::Solid, LineStyle::Dashed, LineStyle::Dotted];
+        let mean = |trace: &[(f64, f64, f64)]| -> Vec<f64> {
+            let mut out = Vec::with_capacity(trace.len());
+            let mut sum = 0.0;
+            let mut start = 0;
+            for (k, x) in trace.iter().enumerate() {
+                sum += x.1;
+                while x.0 - trace[start].0 > ORBIT_S {
+                    sum -= trace[start].1;
+                    start += 1;
+                }
+                out.push((sum / (k + 1 - start) as f64).to_degrees());
+            }
+            out
+        };
+        let hours = Axis::linear("t [h]");
+        let mut top = Panel::new(
+            hours.clone(),
+            Axis::linear("|ω|, one-orbit running mean [°/s]"),
+        );
+        let mut middle = Panel::new(
+            hours.clone(),
+            Axis::linear("mean |ω| − that of the first law [°/s]"),
+        )
+        .ref_line(RefLine::horizontal(0.0).map_err(plot_failure)?)
+        .legend(LegendPos::None);
+        let mut bottom = Panel::new(hours, Axis::linear("energy [kJ x c]")).legend(LegendPos::None);
+        let reference = results.first().map(|r| mean(&r.trace)).unwrap_or_default();
+        for (k, r) in results.iter().enumerate() {
+            let t: Vec<f64> = r.trace.iter().map(|x| x.0 / 3600.0).collect();
+            let w = mean(&r.trace);
+            let d: Vec<f64> = w.iter().zip(&reference).map(|(a, b)| a - b).collect();
             let e: Vec<f64> = r.trace.iter().map(|x| x.2).collect();
-            top = top.series(Series::new(r.name, t.clone(), w).map_err(plot_failure)?);
-            bottom = bottom.series(Series::new(r.name, t, e).map_err(plot_failure)?);
+            let style = |s: Series| -> Result<Series, Failure> {
+                s.line(styles[k % styles.len()])
+                    .width_px(2.0)
+                    .map_err(plot_failure)
+            };
+            top = top.series(style(
+                Series::new(r.name, t.clone(), w).map_err(plot_failure)?,
+            )?);
+            middle = middle.series(style(
+                Series::new(r.name, t[..d.len()].to_vec(), d).map_err(plot_failure)?,
+            )?);
+            bottom = bottom.series(style(Series::new(r.name, t, e).map_err(plot_failure)?)?);
         }
-        let fig = Figure::new(900, 700, "Detumbling (thesis figs 63-64, table 8)")
+        let fig = Figure::new(900, 1000, "Detumbling (thesis figs 63-64, table 8)")
             .map_err(plot_failure)?
             .panel(top)
+            .panel(middle)
             .panel(bottom);
         save_figure(&fig, p)?;
     }
