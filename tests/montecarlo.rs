@@ -58,6 +58,16 @@ fn the_table_is_the_same_for_any_shard_count_order_and_jobs() {
     let (csv_a, csv_b) = (read(&a.join("campaign.csv")), read(&b.join("campaign.csv")));
     assert_eq!(csv_a, csv_b, "tables differ between --jobs 2 and 3 shards");
     assert_eq!(read(&a.join("report.md")), read(&b.join("report.md")));
+    // The figures beside the report are as reproducible as the text.
+    for f in ["histograms.svg", "cdf.svg"] {
+        let svg = read(&a.join(f));
+        assert!(svg.contains("<svg"), "{f}");
+        assert_eq!(
+            svg,
+            read(&b.join(f)),
+            "{f} differs between --jobs 2 and 3 shards"
+        );
+    }
     // 8 rows, every one ok, seeds all different (derived per index).
     let rows: Vec<&str> = csv_a.lines().skip(1).collect();
     assert_eq!(rows.len(), 8);

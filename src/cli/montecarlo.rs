@@ -397,8 +397,9 @@ fn merge(a: &MergeArgs) -> Result<(), Failure> {
     let c = Campaign::open(&a.campaign, VERSION).map_err(failure)?;
     let table = adcs_montecarlo::merge::merge(&c, a.allow_incomplete).map_err(failure)?;
     let failed = table.rows.iter().filter(|r| !r.ok).count();
+    let figures = merge_figures(&c, &table, &a.campaign)?;
     println!(
-        "campaign {}: {} rows ({failed} failed, {} without result) → {}, {}",
+        "campaign {}: {} rows ({failed} failed, {} without result) → {}, {}{figures}",
         c.manifest.campaign_id,
         table.rows.len(),
         table.missing.len(),
@@ -406,6 +407,150 @@ fn merge(a: &MergeArgs) -> Result<(), Failure> {
         a.campaign.join("report.md").display()
     );
     Ok(())
+}
+
+/// The finite values of column `i`, sorted.
+fn column_values(table: &adcs_montecarlo::merge::Table, i: usize) -> Vec<f64> {
+    let mut v: Vec<f64> = table
+        .rows
+        .iter()
+        .filter_map(|r| r.values.get(i).copied().flatten())
+        .filter(|v| v.is_finite())
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+/// Draws the report's histograms (`histograms.png|svg`, one panel per column that is not
+/// constant, the text's 10 equal bins) and the empirical CDF of every metric with a requirement, its bound as a line
+/// (`cdf.png|svg`), beside `report.md`. Returns what to add to the summary line.
+fn merge_figures(
+    c: &Campaign,
+    table: &adcs_montecarlo::merge::Table,
+    dir: &Path,
+) -> Result<String, Failure> {
+    use super::{plot_failure, save_figure};
+    use adcs_plot::{Axis, Figure, LegendPos, RefLine, Rgb, Series};
+    let mut written = Vec::new();
+    let mut panels = Vec::new();
+    for (i, name) in table.columns.iter().enumerate() {
+        let vals = column_values(table, i);
+        // A constant column (a fixed step count, a success flag) has nothing to draw.
+        if vals.first() == vals.last() {
+            continue;
+        }
+        let Some((edges, counts)) = adcs_montecarlo::stats::histogram(&vals, 10) else {
+            continue;
+        };
+        // Bars as a closed step outline.
+        let mut x = vec![edges[0]];
+        let mut y = vec![0.0];
+        for (k, n) in counts.iter().enumerate() {
+            x.extend([edges[k], edges[k + 1]]);
+            y.extend([*n as f64, *n as f64]);
+        }
+        x.push(edges[counts.len()]);
+        y.push(0.0);
+        let series = Series::new("", x.clone(), y.clone())
+            .map_err(plot_failure)?
+            .band(vec![0.0; y.len()], y)
+            .map_err(plot_failure)?
+            .width_px(1.5)
+            .map_err(plot_failure)?;
+        panels.push(
+            adcs_plot::Panel::new(Axis::linear(name.as_str()), Axis::linear("runs"))
+                .series(series)
+                .legend(LegendPos::None),
+        );
+    }
+    if !panels.is_empty() {
+        let cols = 2.min(panels.len());
+        let rows = panels.len().div_ceil(cols);
+        let mut fig = Figure::new(
+            1200,
+            (260 * rows as u32).clamp(350, adcs_plot::MAX_DIMENSION_PX),
+            format!(
+                "{}: histograms ({} runs)",
+                c.manifest.campaign_id,
+                table.rows.len()
+            ),
+        )
+        .map_err(plot_failure)?
+        .grid(rows, cols)
+        .map_err(plot_failure)?;
+        for p in panels {
+            fig = fig.panel(p);
+        }
+        for ext in ["png", "svg"] {
+            let path = dir.join(format!("histograms.{ext}"));
+            save_figure(&fig, &path)?;
+        }
+        written.push("histograms.png");
+    }
+    let mut cdfs = Vec::new();
+    for r in &c.spec.requirements {
+        let Some(i) = table.columns.iter().position(|c| *c == r.metric) else {
+            continue;
+        };
+        let vals = column_values(table, i);
+        if vals.is_empty() {
+            continue;
+        }
+        let n = vals.len() as f64;
+        let p: Vec<f64> = (1..=vals.len()).map(|k| k as f64 / n).collect();
+        let mut panel = adcs_plot::Panel::new(
+            Axis::linear(r.metric.as_str()),
+            Axis::linear("fraction of runs ≤ x")
+                .with_range(0.0, 1.02)
+                .map_err(plot_failure)?,
+        )
+        .series(
+            Series::new("empirical CDF", vals, p)
+                .map_err(plot_failure)?
+                .step()
+                .width_px(2.0)
+                .map_err(plot_failure)?,
+        )
+        .legend(LegendPos::BottomRight);
+        for (bound, what) in [(r.max, "max"), (r.min, "min")] {
+            if let Some(b) = bound {
+                panel = panel.ref_line(
+                    RefLine::vertical(b)
+                        .map_err(plot_failure)?
+                        .label(format!("requirement: {what} {b}"))
+                        .color(Rgb::VERMILLION),
+                );
+            }
+        }
+        cdfs.push(panel);
+    }
+    if !cdfs.is_empty() {
+        let rows = cdfs.len().div_ceil(2);
+        let cols = 2.min(cdfs.len());
+        let mut fig = Figure::new(
+            1100,
+            (380 * rows as u32).clamp(420, adcs_plot::MAX_DIMENSION_PX),
+            format!(
+                "{}: requirement metrics, empirical CDF",
+                c.manifest.campaign_id
+            ),
+        )
+        .map_err(plot_failure)?
+        .grid(rows, cols)
+        .map_err(plot_failure)?;
+        for p in cdfs {
+            fig = fig.panel(p);
+        }
+        for ext in ["png", "svg"] {
+            save_figure(&fig, &dir.join(format!("cdf.{ext}")))?;
+        }
+        written.push("cdf.png");
+    }
+    Ok(if written.is_empty() {
+        String::new()
+    } else {
+        format!(", figures {} (and .svg)", written.join(", "))
+    })
 }
 
 fn rerun(a: &RerunArgs) -> Result<(), Failure> {

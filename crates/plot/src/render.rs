@@ -328,6 +328,7 @@ where
         builder.caption(&p.title, font(PANEL_TITLE_PX).color(&BLACK));
     }
     let mut chart = builder.build_cartesian_2d(xs, ys).map_err(err)?;
+    let (w, _) = area.dim_in_pixel();
     let x_decades = r.x.1 - r.x.0;
     let y_decades = r.y.1 - r.y.0;
     let (xscale, yscale) = (p.x.scale, p.y.scale);
@@ -353,7 +354,12 @@ where
             .light_line_style(grid_light)
             .axis_style(BLACK)
             // On a log axis, plotters gives the minor ticks 2…9 only when asked for many points.
-            .x_labels(if xscale == Scale::Linear { 10 } else { 40 })
+            .x_labels(if xscale == Scale::Linear {
+                // About one number per 100 px, so that narrow panels do not crowd them.
+                (w as usize / 100).clamp(3, 10)
+            } else {
+                40
+            })
             .x_max_light_lines(if xscale == Scale::Linear { 1 } else { 0 })
             .y_max_light_lines(if yscale == Scale::Linear { 1 } else { 0 })
             .y_labels(match (p.y.ticks.is_empty(), yscale) {
