@@ -223,23 +223,45 @@ fn wait_for(child: &mut Child, limit: Duration, what: &str) -> std::process::Out
     out
 }
 
-/// The recording parses message by message up to its end (possibly a failure's end). A
-/// recorder killed with `kill -9` cannot finalise its file: then its messages read up to the
-/// torn end (the last complete record), which is all that `torn_end_allowed` accepts.
-fn recording_readable(mcap: &Path, torn_end_allowed: bool) -> usize {
-    let bytes = std::fs::read(mcap).unwrap();
-    let mut n = 0;
-    for m in mcap::MessageStream::new(&bytes).unwrap() {
-        match m {
-            Ok(_) => n += 1,
-            Err(e) if torn_end_allowed => {
-                eprintln!("recording of a killed recorder: {n} messages, then {e}");
-                break;
+/// The recording read by the checked reader behind `adcs export|replay|report`, message by
+/// message up to its end; returns the messages read. A finalised file must read to its footer.
+/// A recorder killed with `kill -9` cannot finalise its file (`torn_end_allowed`): it must read
+/// up to its last closed chunk (one every `CHUNK_STEPS` recorded steps), say where it stops,
+/// and hold messages if the run got that far (`steps_reached`, from `summary.json`).
+fn recording_readable(mcap: &Path, torn_end_allowed: bool, steps_reached: u64) -> u64 {
+    let read = adcs_runtime::mcap_read::read_mcap(mcap, &mut |_| Ok(()))
+        .unwrap_or_else(|e| panic!("{}: does not read: {e}", mcap.display()));
+    match &read.truncated {
+        None => {}
+        Some(why) if torn_end_allowed => {
+            eprintln!(
+                "recording of a killed recorder: {} messages, {} chunks; {why}",
+                read.messages, read.chunks_checked
+            );
+            assert!(why.contains("readable up to byte "), "{why}");
+            // The recorder may be up to a subscriber buffer (64 steps) behind the plant,
+            // whose steps `summary.json` counts, and loses its open chunk.
+            let chunk = adcs_runtime::recorder::CHUNK_STEPS;
+            if steps_reached > chunk + 64 {
+                assert!(
+                    read.messages > 0,
+                    "{}: 0 readable messages after {steps_reached} steps: {why}",
+                    mcap.display()
+                );
             }
-            Err(e) => panic!("{}: message {n} does not read: {e}", mcap.display()),
         }
+        Some(why) => panic!("{}: not finalised: {why}", mcap.display()),
     }
-    n
+    read.messages
+}
+
+/// The steps `summary.json` says the run reached.
+fn steps_reached(dir: &Path) -> u64 {
+    let s: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default(),
+    )
+    .unwrap_or_default();
+    s["steps"].as_u64().unwrap_or(0)
 }
 
 /// Nothing of run `run_id` is left: processes, shared memory, registry entry.
@@ -344,7 +366,7 @@ fn trial(
             Vec::<u32>::new(),
             "{what}: orphan nodes"
         );
-        recording_readable(&dir.join("run.mcap"), false);
+        recording_readable(&dir.join("run.mcap"), false, 0);
         // The next `adcs ps` collects the dead run's entry and resources.
         let ps = common::run(&["ps"]);
         assert!(
@@ -412,10 +434,11 @@ fn trial(
         );
         assert!(dir.join("summary.json").exists(), "{what}: no summary.json");
         // A recorder killed (by us, or by the launcher after its grace when stopped forever)
-        // cannot finalise: its file reads up to the torn end only. Known gap (issue 17): the
-        // unfinished chunk is lost, so such a recording may hold 0 readable messages.
+        // cannot finalise: its file reads up to its last closed chunk.
         let torn = target.1 == "adcs-recorder";
-        recording_readable(&dir.join("run.mcap"), torn);
+        let steps = steps_reached(&dir);
+        let messages = recording_readable(&dir.join("run.mcap"), torn, steps);
+        eprintln!("{what}: {steps} steps reached, {messages} messages readable");
     }
     assert_nothing_left(&run_id, &what);
     let _ = std::fs::remove_dir_all(&dir);
@@ -442,17 +465,15 @@ fn faults_on_every_node_kind_are_survived_or_reported_naming_the_node() {
             .filter(|t| only.is_empty() || only.split(',').any(|o| t.0.starts_with(o)))
         {
             for fault in [Fault::Kill, Fault::StopThenResume, Fault::StopForever] {
-                // Known gap (issue 17, open): a launcher stopped past the watchdog and then
-                // resumed reports the nodes that gave up on it before itself. Run it with
-                // `ADCS_FAULT_LAUNCHER_STOP=1`.
-                if target.1 == "adcs"
-                    && fault == Fault::StopForever
-                    && std::env::var_os("ADCS_FAULT_LAUNCHER_STOP").is_none()
-                {
-                    continue;
-                }
-                // Inject within the first half of the 7.5 s run (after start-up).
-                let delay = Duration::from_millis(500 + next(&mut rng) % 3000);
+                // Inject within the first half of the 7.5 s run (after start-up); into the
+                // recorder after 1.5 s (60 steps): late enough that it closed a chunk
+                // (`CHUNK_STEPS`), whose messages must then be readable.
+                let earliest = if target.1 == "adcs-recorder" {
+                    1500
+                } else {
+                    500
+                };
+                let delay = Duration::from_millis(earliest + next(&mut rng) % 3000);
                 eprintln!("seed {seed}");
                 trial(&scn, &baseline, target, fault, delay, n);
             }

@@ -120,6 +120,12 @@ fn one_hour_variant() -> String {
             "initial_attitude_q_bi = [0.0, 0.0, 0.0, 1.0]",
             "initial_attitude_lvlh_euler123_deg = [0.0, 0.0, 0.0]",
         ),
+        // The second pass (over Asia, the next day) is after this hour: a pass outside the run
+        // is refused (issue 17).
+        (
+            "    { utc = \"2019-07-12T06:15:00Z\", scan_duration_s = 60.0 },   # over Asia (thesis §12)\n",
+            "",
+        ),
     ] {
         assert!(text.contains(from), "mission file changed: {from}");
         text = text.replacen(from, to, 1);
@@ -157,8 +163,9 @@ fn a_one_hour_variant_scans_over_portugal_and_reports_the_failures() {
     let roll = scan["mean_roll_deg"].as_f64().expect("roll");
     assert!((roll - 30.0).abs() <= ROLL_TOL_DEG, "{scan}");
     assert_eq!(
-        m["scans"][1]["performed"], false,
-        "the second pass is after the end"
+        m["scans"].as_array().map(Vec::len),
+        Some(1),
+        "one pass in the hour: {m}"
     );
     let failures = m["failures"].as_array().expect("failures");
     assert_eq!(failures.len(), 2, "{m}");

@@ -180,6 +180,43 @@ fn bad_input_names_the_file_the_field_and_what_was_expected() {
         ),
         "{err}"
     );
+    // A dispersion that can make the damping ratio negative (issue 17): refused at planning,
+    // not planned and then failed in every run that draws one.
+    for (dist, expected) in [
+        (
+            "distribution = \"uniform\"\nlow = -2.0\nhigh = 0.5\napply = \"add\"\n",
+            "its range reaches -1",
+        ),
+        (
+            "distribution = \"normal\"\nmean = 0.0\nsigma = 0.5\napply = \"add\"\n",
+            "its mean − 5σ gives -1.5",
+        ),
+    ] {
+        std::fs::write(
+            &spec,
+            format!("[[dispersions]]\ntarget = \"control.zeta\"\n{dist}"),
+        )
+        .unwrap();
+        let out = adcs(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{}", describe(&args, &out));
+        assert!(
+            err.contains(
+                "c.toml: dispersions[0].target: `control.zeta` is a damping ratio and must stay > 0"
+            ) && err.contains(expected)
+                && err.contains("expected a distribution whose values stay > 0"),
+            "{err}"
+        );
+        assert!(!dir.join("c/manifest.json").exists(), "planned anyway");
+    }
+    // A safe one is planned.
+    std::fs::write(
+        &spec,
+        "[[dispersions]]\ntarget = \"control.zeta\"\ndistribution = \"uniform\"\nlow = 0.8\nhigh = 1.2\napply = \"scale\"\n",
+    )
+    .unwrap();
+    let out = adcs(&args);
+    assert_eq!(out.status.code(), Some(0), "{}", describe(&args, &out));
     // A shard count that is not the manifest's.
     let c = dir.join("ok");
     plan(&c, 2, 2);

@@ -329,3 +329,43 @@ fn a_bad_requirement_is_refused_by_check_and_run_with_the_field() {
         }
     }
 }
+
+/// A SAR pass outside the run is never flown: `scenario check` and `run` refuse it with the
+/// field (issue 17), and so do passes out of time order.
+#[test]
+fn a_sar_pass_outside_the_run_is_refused_with_the_field() {
+    let dir = out_dir("sar-outside");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad.toml");
+    let p = path.to_string_lossy().to_string();
+    let mission = std::fs::read_to_string(scenario("infante_mission.toml")).unwrap();
+    let portugal = "{ utc = \"2019-07-11T12:49:50Z\", scan_duration_s = 60.0 }";
+    assert!(mission.contains(portugal), "mission file changed");
+    for (pass, expected) in [
+        (
+            "{ utc = \"2019-07-10T20:00:00Z\", scan_duration_s = 60.0 }",
+            "modes.sar[0].utc: is 2019-07-10T20:00:00Z, 8100 s before the start of the run",
+        ),
+        (
+            "{ utc = \"2019-07-13T00:00:00Z\", scan_duration_s = 60.0 }",
+            "modes.sar[0].utc: is 2019-07-13T00:00:00Z, 179100 s after the start, 49500 s past \
+             the end of the run",
+        ),
+        (
+            "{ utc = \"2019-07-12T06:30:00Z\", scan_duration_s = 60.0 }",
+            "modes.sar[1].utc: is 2019-07-12T06:15:00Z, before the previous pass",
+        ),
+    ] {
+        std::fs::write(&path, mission.replacen(portugal, pass, 1)).unwrap();
+        for args in [vec!["scenario", "check", &p], vec!["run", &p, "--out", &p]] {
+            let out = adcs(&args);
+            let what = describe(&args, &out);
+            assert_eq!(out.status.code(), Some(2), "{what}");
+            assert!(
+                String::from_utf8_lossy(&out.stderr).contains(&format!("bad.toml: {expected}")),
+                "{what}"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

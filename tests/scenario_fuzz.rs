@@ -157,6 +157,26 @@ fn accepted_scenarios_run_and_refused_ones_name_the_field() {
         .collect();
     let mut rng = Rng(0x5ce_7a10);
     let (mut accepted, mut refused) = (0, 0);
+    // The first few of each side also go through `adcs scenario check` itself: exit 0 for an
+    // accepted file, exit 2 with the same located error for a refused one.
+    const CLI_SAMPLES: usize = 3;
+    let (mut cli_accepted, mut cli_refused) = (0, 0);
+    let scratch = std::env::temp_dir().join(format!("adcs-scenario-fuzz-{}", std::process::id()));
+    std::fs::create_dir_all(&scratch).unwrap();
+    let check = |name: &str, text: &str| {
+        let path = scratch.join(name);
+        std::fs::write(&path, text).unwrap();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_adcs"))
+            .args(["scenario", "check"])
+            .arg(&path)
+            .output()
+            .unwrap();
+        let _ = std::fs::remove_file(&path);
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).to_string(),
+        )
+    };
     for i in 0..n {
         let (file, text) = &bases[rng.below(bases.len())];
         let mut doc: Value = toml::from_str(text).unwrap();
@@ -175,9 +195,22 @@ fn accepted_scenarios_run_and_refused_ones_name_the_field() {
                     msg.starts_with(file.as_str()),
                     "{what}: error without the file: {msg}"
                 );
+                if cli_refused < CLI_SAMPLES {
+                    let (code, err) = check(file, &mutated);
+                    assert_eq!(code, Some(2), "{what}: `adcs scenario check`: {err}");
+                    // The same error after the path the command was given.
+                    let located = msg.strip_prefix(file.as_str()).unwrap_or(&msg);
+                    assert!(err.contains(located), "{what}: {err} vs {msg}");
+                    cli_refused += 1;
+                }
                 refused += 1;
             }
             Ok(mut s) => {
+                if cli_accepted < CLI_SAMPLES {
+                    let (code, err) = check(file, &mutated);
+                    assert_eq!(code, Some(0), "{what}: `adcs scenario check`: {err}");
+                    cli_accepted += 1;
+                }
                 // Check ok ⇒ the run sets up and runs; cut to 20 s to keep the test short.
                 s.simulation.duration_s = s.simulation.duration_s.min(20.0 * s.simulation.dt_s);
                 let mut engine = Engine::new(&s)
@@ -189,5 +222,19 @@ fn accepted_scenarios_run_and_refused_ones_name_the_field() {
             }
         }
     }
+    let _ = std::fs::remove_dir_all(&scratch);
     eprintln!("{n} mutations: {accepted} accepted and ran, {refused} refused naming the file");
+    // A mutator that only ever hits one side tests nothing of the other: with the default 40
+    // mutations about a third are accepted.
+    if n >= 20 {
+        assert!(
+            accepted > 0 && refused > 0,
+            "{accepted} accepted, {refused} refused of {n}: the mutator no longer reaches both sides"
+        );
+        assert!(
+            accepted + refused >= n * 9 / 10,
+            "only {} of {n} mutations could be written as TOML",
+            accepted + refused
+        );
+    }
 }

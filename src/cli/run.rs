@@ -597,6 +597,39 @@ mod ipc {
         })
     }
 
+    /// Notes a stall of the launcher itself: more than `watchdog` since `last_tick`, the previous
+    /// call (the loop calls this at least every poll, [`POLL`]). Every node that waited for the
+    /// launcher gave up meanwhile, so the launcher's stall goes first in the report (ahead of
+    /// their error exits, and of a node killed by a signal seen at the same time); reported once.
+    fn note_own_stall(children: &mut Children, last_tick: &mut Instant, watchdog: Duration) {
+        let now = Instant::now();
+        let gap = now.duration_since(*last_tick);
+        *last_tick = now;
+        if gap > watchdog
+            && !children
+                .failures
+                .iter()
+                .any(|(_, t)| t.starts_with(OWN_STALL))
+        {
+            children.failures.insert(
+                0,
+                (
+                    0,
+                    format!(
+                        "{OWN_STALL} (pid {}) was stopped for {:.1} s, past the {} s watchdog: \
+                         the nodes that waited for it gave up",
+                        std::process::id(),
+                        gap.as_secs_f64(),
+                        watchdog.as_secs_f64()
+                    ),
+                ),
+            );
+        }
+    }
+
+    /// How the report of the launcher's own stall starts.
+    const OWN_STALL: &str = "the launcher";
+
     /// Whether some child of this process has ended and is not yet reaped (one system call, no
     /// reaping: `Children::check` reaps and names it).
     fn a_child_ended() -> bool {
@@ -1279,24 +1312,12 @@ mod ipc {
                     }
                     children.check(false);
                     answer_adds(&mut wheels, children, &control);
-                    // The launcher itself was not scheduled (stopped, suspended) past the
-                    // watchdog: the nodes gave up on it, and the report says why.
-                    let gap = last_control.duration_since(last_tick);
-                    if gap > l.watchdog {
-                        children.failures.push((
-                            0,
-                            format!(
-                                "the launcher (pid {}) was stopped for {:.1} s, past the {} s \
-                                 watchdog",
-                                std::process::id(),
-                                gap.as_secs_f64(),
-                                l.watchdog.as_secs_f64()
-                            ),
-                        ));
-                    }
-                    last_tick = last_control;
                 }
-                match membership.wait_for_step(k, &POLL) {
+                let waited = membership.wait_for_step(k, &POLL);
+                // Before anything reads the children's ends: a launcher that was not scheduled
+                // (stopped, suspended) past the watchdog is why its nodes gave up.
+                note_own_stall(children, &mut last_tick, l.watchdog);
+                match waited {
                     Ok(m) if m.valid & Membership::VALID_MEMBERSHIP == 0 => break,
                     Ok(m) => match MembershipChange::try_from(m.change) {
                         Ok(MembershipChange::Joined) => {
@@ -1332,6 +1353,8 @@ mod ipc {
                                              watchdog, so it cannot join again"
                                         ));
                                     }
+                                    // That wait was the launcher's work, not a stall.
+                                    last_tick = Instant::now();
                                     children.spawn(
                                         "adcs-wheel",
                                         &label,

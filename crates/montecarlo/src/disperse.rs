@@ -206,6 +206,69 @@ fn device_from_name(name: &str) -> Result<adcs_plant::Device, String> {
         })
 }
 
+/// The nominal value of a target that must stay positive, and what it is.
+fn positive_gain(target: &Target, scenario: &Scenario) -> Option<(f64, &'static str)> {
+    match target {
+        Target::Zeta => Some((scenario.control.zeta, "a damping ratio")),
+        Target::OmegaN => Some((
+            scenario.control.omega_n_rad_s,
+            "a natural frequency [rad/s]",
+        )),
+        _ => None,
+    }
+}
+
+/// How many standard deviations below its mean a normal dispersion of a positive gain must
+/// stay positive: 5σ, a probability of 3·10⁻⁷ per run (the drawn values of every planned run
+/// are checked as well, by [`dispersed_scenario`]).
+pub const POSITIVE_SIGMAS: f64 = 5.0;
+
+/// Refuses, at planning, a dispersion of a gain that must stay positive (the PD law's `zeta`
+/// and `omega_n`) whose values can reach 0 or below: a bounded distribution over its whole
+/// range, a normal one within [`POSITIVE_SIGMAS`] of its mean. Otherwise such a campaign is
+/// planned and every run drawing a negative gain fails at set-up.
+fn check_positive_range(
+    label: &str,
+    what: &str,
+    nominal: f64,
+    distribution: &Distribution,
+    apply: Apply,
+) -> Result<(), String> {
+    let (lo, hi, normal) = match distribution {
+        Distribution::Uniform { low, high } => (*low, *high, false),
+        Distribution::Choice(v) => (
+            v.iter().copied().fold(f64::INFINITY, f64::min),
+            v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            false,
+        ),
+        Distribution::Normal { mean, sigma } => (
+            mean - POSITIVE_SIGMAS * sigma,
+            mean + POSITIVE_SIGMAS * sigma,
+            true,
+        ),
+    };
+    let (a, b) = (combine(apply, nominal, lo), combine(apply, nominal, hi));
+    let least = a.min(b);
+    if least.is_nan() || least <= 0.0 {
+        let range = if normal {
+            format!("its mean − {POSITIVE_SIGMAS}σ gives")
+        } else {
+            "its range reaches".to_string()
+        };
+        let how = match apply {
+            Apply::Set => "set",
+            Apply::Add => "add",
+            Apply::Scale => "scale",
+        };
+        return Err(format!(
+            "`{label}` is {what} and must stay > 0; with `apply = \"{how}\"` on the nominal \
+             {nominal}, {range} {least}; expected a distribution whose values stay > 0 \
+             (narrow it, or use a uniform range above 0)"
+        ));
+    }
+    Ok(())
+}
+
 /// Resolves the dispersions of a specification against the nominal scenario: parses every
 /// target path, expands `*`, and checks that what it names exists.
 ///
@@ -247,6 +310,10 @@ pub fn resolve(
                 return Err(err(format!(
                     "`mode` only belongs to a `timeline.fail_wheel[…]` target, not `{label}`"
                 )));
+            }
+            if let Some((nominal, what)) = positive_gain(&target, scenario) {
+                check_positive_range(&label, what, nominal, &distribution, spec.apply)
+                    .map_err(err)?;
             }
             out.push(Dispersion {
                 label,
@@ -655,8 +722,10 @@ pub fn dispersed_scenario(
         apply(d, &v, &mut s)?;
         drawn.extend(v);
     }
-    s.plant_setup()
-        .map_err(|e| format!("dispersed scenario: {e}"))?;
+    // Every check of `adcs scenario check`, not only the plant's: a dispersed value the run
+    // would refuse at set-up is refused here, at planning.
+    s.check(&format!("the dispersed scenario of seed {run_seed}"))
+        .map_err(|e| e.to_string())?;
     Ok((s, drawn))
 }
 

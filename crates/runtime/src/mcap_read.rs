@@ -14,9 +14,15 @@
 //!   included (the run metadata, the message indexes); the summary-section CRC (`Footer`)
 //!   covers the rest. A mismatch is an error naming the byte range.
 //!
-//! A file that does not end with the MCAP magic was cut short (a run killed mid-way): it is
-//! read up to its last complete record and the reason is returned in [`ReadEnd::truncated`]. In
-//! a file that does end with the magic, a record overrunning the file is damage, an error.
+//! A file that does not end with the MCAP magic was cut short (a run killed mid-way, or a
+//! recorder killed with `kill -9`, which cannot write its summary): it is read up to its last
+//! complete record, the chunk the writer was still filling is left out, and the reason, naming
+//! the byte where the readable part ends, is returned in [`ReadEnd::truncated`] (the readers
+//! behind `adcs export|replay|report` print it as a warning and go on: exit 0 if what is
+//! readable is enough for the command). A complete chunk whose CRC does not match is damage,
+//! an error, in a cut file too: the writer patches a chunk's header only after its data is
+//! written, so a cut never leaves one. In a file that does end with the magic, a record
+//! overrunning the file is damage, an error.
 //! Errors name the byte range of the damaged record or chunk.
 
 use std::borrow::Cow;
@@ -45,6 +51,9 @@ pub struct ReadEnd {
     pub chunks_checked: u64,
     /// Whether the data-section CRC was present and checked.
     pub data_crc_checked: bool,
+    /// Of a file cut short ([`Self::truncated`]): the byte offset where its readable part ends
+    /// (the end of its last complete record); 0 otherwise.
+    pub readable_to: u64,
 }
 
 /// What the reader passes on, in file order.
@@ -308,8 +317,10 @@ fn read_records(
                     path.display()
                 ));
             }
+            out.readable_to = record_at;
             out.truncated = Some(format!(
-                "the file ends at byte {len} without a data end record (a run cut short)"
+                "readable up to byte {record_at}, the end of the file, which has no data end \
+                 record (a run cut short)"
             ));
             return Ok(out);
         }
@@ -321,7 +332,10 @@ fn read_records(
             if complete {
                 return Err(format!("{}: {why}", path.display()));
             }
-            out.truncated = Some(format!("{why} (a run cut short)"));
+            out.readable_to = record_at;
+            out.truncated = Some(format!(
+                "readable up to byte {record_at}; {why} (a run cut short)"
+            ));
             return Ok(out);
         }
         let mut header = [0u8; 9];
@@ -347,7 +361,17 @@ fn read_records(
             if src.complete {
                 return Err(format!("{}: {why}: the file is damaged", path.display()));
             }
-            out.truncated = Some(format!("{why} (a run cut short)"));
+            out.readable_to = record_at;
+            // The writer opens a chunk with a placeholder header (length 2^64 - 1) and patches
+            // it once the chunk's data is written: a file cut while a chunk was open shows it.
+            let unfinished = if opcode == mcap::records::op::CHUNK && body_len == u64::MAX {
+                " (a chunk the writer was still filling)"
+            } else {
+                ""
+            };
+            out.truncated = Some(format!(
+                "readable up to byte {record_at}; {why}{unfinished} (a run cut short)"
+            ));
             return Ok(out);
         }
         let record_end = src.pos + body_len;

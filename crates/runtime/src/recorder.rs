@@ -6,9 +6,10 @@
 //! encoding is a copy of the `#[repr(C)]` struct behind a 4-byte header, and every `f64` keeps its
 //! bits. The schema name is the message's versioned type name and the channel metadata holds its
 //! layout hash, which readers check. The views and the node log are JSON (Foxglove's well-known
-//! JSON schemas). Chunks are compressed ([`COMPRESSION`]); a chunk is closed every
-//! [`CHUNK_BYTES`], so a recorder killed mid-run leaves a file readable up to its last complete
-//! chunk.
+//! JSON schemas). Chunks are compressed ([`COMPRESSION`]); a chunk is closed, and the file
+//! flushed to the OS, every [`CHUNK_STEPS`] recorded steps (or [`CHUNK_BYTES`], whichever comes
+//! first), so a recorder killed mid-run leaves a file readable up to its last complete chunk:
+//! at most [`CHUNK_STEPS`] recorded steps are lost.
 //!
 //! Message times are the simulated time (scenario start epoch + step·dt) in Unix nanoseconds:
 //! the same scenario and seed give the same bytes, run after run.
@@ -28,8 +29,11 @@
 //!
 //! # Memory
 //! The writer holds one chunk (at most [`CHUNK_BYTES`] before compression), its message index,
-//! and one chunk index entry per closed chunk (≈ 100 bytes per [`CHUNK_BYTES`] written); the
-//! encoding reuses one buffer. Compression runs on the recording thread
+//! and one chunk index entry per closed chunk (about 70 bytes and 10 per channel: ≈ 300 bytes
+//! per [`CHUNK_STEPS`] recorded steps, 15 MB for 1.5 million steps); the encoding reuses one
+//! buffer. Closing a chunk every [`CHUNK_STEPS`] rather than every [`CHUNK_BYTES`] costs about
+//! 4.5 % in file size (chunk headers, message indexes, chunk index entries and compression that
+//! restarts per chunk: `docs/reliability.md`). Compression runs on the recording thread
 //! ([`COMPRESSION_THREADS`] = 0): a zstd worker pool would hold several MB of job buffers.
 
 use crate::engine::{Observer, StepMessages};
@@ -45,8 +49,14 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
 
-/// Uncompressed bytes per chunk.
+/// Uncompressed bytes per chunk, at most (a chunk also closes every [`CHUNK_STEPS`]).
 pub const CHUNK_BYTES: u64 = 1 << 20;
+/// A chunk is closed, and the file flushed to the operating system, after every this many
+/// steps whose bus messages are recorded: a recorder killed with `kill -9` (or a machine that
+/// loses the process) leaves a file readable up to its last closed chunk, so at most this many
+/// recorded steps are lost. Counted in steps, not wall time, so that the same scenario gives
+/// the same bytes on every transport and at every speed.
+pub const CHUNK_STEPS: u64 = 30;
 /// Chunk compression.
 pub const COMPRESSION: mcap::Compression = mcap::Compression::Zstd;
 /// zstd level 1: on our recordings both smaller (−6 %) and faster (−30 % time) than the
@@ -141,6 +151,8 @@ pub struct Recorder {
     topic: String,
     /// View buffer, reused.
     view: Vec<u8>,
+    /// Recorded bus-message steps in the open chunk (see [`CHUNK_STEPS`]).
+    steps_in_chunk: u64,
 }
 
 /// The JSON schema of a `/nodes` record ([`NodeEvent`]).
@@ -198,6 +210,7 @@ impl Recorder {
             buf: Vec::with_capacity(1024),
             topic: String::with_capacity(32),
             view: Vec::with_capacity(4096),
+            steps_in_chunk: 0,
         })
     }
 
@@ -559,8 +572,16 @@ impl Observer for Recorder {
                 self.write_wheel(w.wheel_id, "status", t, w)?;
             }
             self.write("/dipole", t, m.dipole)?;
+            self.steps_in_chunk += 1;
         }
-        self.write_views(m)
+        self.write_views(m)?;
+        if self.steps_in_chunk >= CHUNK_STEPS {
+            // Closes the chunk (its header is patched in place) and writes it, its message
+            // indexes and everything before them to the OS: readable after a `kill -9`.
+            self.writer.flush().map_err(|e| e.to_string())?;
+            self.steps_in_chunk = 0;
+        }
+        Ok(())
     }
 }
 
@@ -744,6 +765,55 @@ mod tests {
         let err = crate::replay::replay(&back, &scenario, &crate::replay::NodeSel::Ads, true)
             .unwrap_err();
         assert!(err.contains("every 3 steps"), "{err}");
+    }
+
+    /// What a `kill -9` leaves: the file as it is on disk mid-run (no summary, the open chunk
+    /// partly written or not at all) reads up to its last closed chunk, every CHUNK_STEPS
+    /// recorded steps, and says where it stops.
+    #[test]
+    fn a_recording_cut_mid_run_reads_up_to_its_last_closed_chunk() {
+        let p = path("cut");
+        let cut = path("cut-copy");
+        let mut rec = Recorder::create(&p, 0, &BTreeMap::new()).unwrap();
+        let steps = 3 * CHUNK_STEPS + CHUNK_STEPS / 2;
+        let (truth, attitude) = (Truth::default(), AttitudeBus::default());
+        let (modes, dipole) = (ModeState::default(), DipoleCommand::default());
+        for k in 0..steps {
+            let sensors = SensorFrame {
+                step: k,
+                t_ns: k as i64 * 1_000_000_000,
+                ..Default::default()
+            };
+            let m = StepMessages {
+                step: k,
+                sensors: &sensors,
+                truth: &truth,
+                attitude: &attitude,
+                modes: &modes,
+                wheel_telemetry: &[],
+                wheel_commands: &[],
+                wheel_status: &[],
+                dipole: &dipole,
+                membership: &[],
+            };
+            rec.on_step(&m).unwrap();
+        }
+        // The bytes the OS holds now are what a killed recorder leaves.
+        std::fs::copy(&p, &cut).unwrap();
+        rec.finish().unwrap();
+        let back = Recording::read(&cut).unwrap();
+        let full = Recording::read(&p).unwrap();
+        let _ = std::fs::remove_file(&p);
+        let _ = std::fs::remove_file(&cut);
+        let why = back.truncated.clone().unwrap();
+        assert!(why.contains("readable up to byte "), "{why}");
+        assert_eq!(back.topics["/sensors"].count, 3 * CHUNK_STEPS, "{why}");
+        assert_eq!(full.topics["/sensors"].count, steps);
+        // The prefix is the full recording's first messages, value for value.
+        let (a, b) = (back.by_step(), full.by_step());
+        for (k, v) in &a["/sensors"] {
+            assert_eq!(v, &b["/sensors"][k], "step {k}");
+        }
     }
 
     /// A CDR channel whose layout hash is not this build's is refused, not misread.

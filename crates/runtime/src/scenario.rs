@@ -593,6 +593,15 @@ impl Scenario {
         Ok(scenario)
     }
 
+    /// Every check [`Scenario::parse`] runs, on a scenario changed after parsing (a Monte Carlo
+    /// run's dispersed values); errors name `file` and the field.
+    ///
+    /// # Errors
+    /// As [`Scenario::parse`].
+    pub fn check(&self, file: &str) -> Result<(), ScenarioError> {
+        self.validate(file)
+    }
+
     fn validate(&self, file: &str) -> Result<(), ScenarioError> {
         let bad = |field: &str, message: String| ScenarioError::Invalid {
             file: file.into(),

@@ -189,7 +189,20 @@ pub fn check(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
             format!("is {up}; expected a finite period >= 0 s"),
         ));
     }
+    for (field, v) in [
+        ("control.omega_n_rad_s", s.control.omega_n_rad_s),
+        ("control.zeta", s.control.zeta),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(bad(
+                file,
+                field,
+                format!("is {v}; expected a finite value > 0"),
+            ));
+        }
+    }
     check_magnetic_validity(s, file)?;
+    check_sar_passes(s, file)?;
     check_wheels(s, file)?;
     check_timeline(s, file)?;
     Ok(())
@@ -292,6 +305,60 @@ fn check_magnetic_validity(s: &Scenario, file: &str) -> Result<(), ScenarioError
                 ),
             ));
         }
+    }
+    Ok(())
+}
+
+/// Every SAR pass of `[modes]` lies within the run (a pass before the start or after the end is
+/// never flown: a typo in its date, or a run cut shorter than its mission), in time order.
+fn check_sar_passes(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
+    let Some(modes) = &s.modes else {
+        return Ok(());
+    };
+    let Ok(start) = parse_utc(&s.simulation.start_utc) else {
+        return Ok(()); // named by the caller's check of start_utc
+    };
+    let end_s = s.simulation.duration_s;
+    let mut previous: Option<f64> = None;
+    for (i, pass) in modes.sar.iter().enumerate() {
+        let field = format!("modes.sar[{i}].utc");
+        let Ok(at) = parse_utc(&pass.utc) else {
+            return Ok(()); // named by the mode machines' own check, which ran before
+        };
+        let t = (at - start).to_seconds();
+        if !(0.0..=end_s).contains(&t) {
+            let when = if t < 0.0 {
+                format!("{:.0} s before the start", -t)
+            } else {
+                format!(
+                    "{:.0} s after the start, {:.0} s past the end",
+                    t,
+                    t - end_s
+                )
+            };
+            return Err(bad(
+                file,
+                &field,
+                format!(
+                    "is {}, {when} of the run (simulation.start_utc {}, duration_s {end_s}); \
+                     expected a pass within the run: remove it, or move the run to cover it",
+                    pass.utc, s.simulation.start_utc
+                ),
+            ));
+        }
+        if let Some(p) = previous
+            && t < p
+        {
+            return Err(bad(
+                file,
+                &field,
+                format!(
+                    "is {}, before the previous pass; expected the passes in time order",
+                    pass.utc
+                ),
+            ));
+        }
+        previous = Some(t);
     }
     Ok(())
 }
