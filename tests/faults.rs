@@ -227,7 +227,8 @@ fn wait_for(child: &mut Child, limit: Duration, what: &str) -> std::process::Out
 /// message up to its end; returns the messages read. A finalised file must read to its footer.
 /// A recorder killed with `kill -9` cannot finalise its file (`torn_end_allowed`): it must read
 /// up to its last closed chunk (one every `CHUNK_STEPS` recorded steps), say where it stops,
-/// and hold messages if the run got that far (`steps_reached`, from `summary.json`).
+/// and hold messages if the run got that far (`steps_reached`: `u64::MAX` when the fault was
+/// injected late enough for a closed chunk, see the trials' delays).
 fn recording_readable(mcap: &Path, torn_end_allowed: bool, steps_reached: u64) -> u64 {
     let read = adcs_runtime::mcap_read::read_mcap(mcap, &mut |_| Ok(()))
         .unwrap_or_else(|e| panic!("{}: does not read: {e}", mcap.display()));
@@ -436,9 +437,18 @@ fn trial(
         // A recorder killed (by us, or by the launcher after its grace when stopped forever)
         // cannot finalise: its file reads up to its last closed chunk.
         let torn = target.1 == "adcs-recorder";
-        let steps = steps_reached(&dir);
+        // The recorder's faults come after 1.5 s (60 steps at 40×), past its first closed
+        // chunk, so its file must hold messages; `summary.json` counts the steps of the metrics
+        // it flushed (every CHUNK_STEPS steps too).
+        let steps = if torn { u64::MAX } else { steps_reached(&dir) };
+        if torn {
+            assert!(
+                steps_reached(&dir) > 0,
+                "{what}: summary.json counts 0 steps"
+            );
+        }
         let messages = recording_readable(&dir.join("run.mcap"), torn, steps);
-        eprintln!("{what}: {steps} steps reached, {messages} messages readable");
+        eprintln!("{what}: {messages} messages readable");
     }
     assert_nothing_left(&run_id, &what);
     let _ = std::fs::remove_dir_all(&dir);

@@ -255,7 +255,7 @@ fn a_killed_recorder_leaves_a_file_readable_to_its_last_chunk() {
         .spawn()
         .unwrap();
     let mcap = out.join("run.mcap");
-    // Two complete chunks (1 MiB uncompressed each, about 40 % of that on disk).
+    // Many closed chunks (one every `CHUNK_STEPS` = 30 recorded steps, about 30 kB on disk).
     let enough = 2 * 400 * 1024;
     let start = Instant::now();
     while std::fs::metadata(&mcap).map_or(0, |m| m.len()) < enough {

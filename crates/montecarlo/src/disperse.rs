@@ -772,7 +772,7 @@ mod tests {
             assert!((v - var).abs() < 4.0 * se_var, "{}: var {v}", d.label);
         };
         let d = resolved(&one(
-            "control.zeta",
+            "devices.wheels[rw1].initial_speed_rpm",
             "distribution = \"normal\"\nmean = 2.0\nsigma = 0.5",
             "set",
         ))
@@ -787,7 +787,7 @@ mod tests {
         check(&d[0], 1.0, 16.0 / 12.0, 4f64.powi(4) / 80.0);
         // A choice of {0, 1, 5}: mean 2, variance (4 + 1 + 9)/3, µ4 = (16 + 1 + 81)/3.
         let d = resolved(&one(
-            "control.zeta",
+            "devices.wheels[rw1].initial_speed_rpm",
             "distribution = \"choice\"\nvalues = [0.0, 1.0, 5.0]",
             "set",
         ))
@@ -795,9 +795,32 @@ mod tests {
         check(&d[0], 2.0, 14.0 / 3.0, 98.0 / 3.0);
     }
 
+    /// A gain that must stay positive (`zeta`, `omega_n`) cannot be dispersed to 0 or below
+    /// (issue 17): refused when resolved, at planning, over the distribution's range (a normal
+    /// one within 5σ); a dispersion that stays positive is kept.
+    #[test]
+    fn a_dispersion_that_can_make_a_gain_non_positive_is_refused() {
+        let e = |text: &str| resolved(text).unwrap_err().1;
+        let zeta = nominal().control.zeta;
+        let err = e(&one("control.zeta", N01, "add"));
+        assert!(
+            err.contains("`control.zeta` is a damping ratio and must stay > 0")
+                && err.contains(&format!("its mean − 5σ gives {}", zeta - 5.0)),
+            "{err}"
+        );
+        let uniform = "distribution = \"uniform\"\nlow = -0.5\nhigh = 2.0";
+        assert!(e(&one("control.zeta", uniform, "set")).contains("its range reaches -0.5"));
+        assert!(e(&one("control.omega_n_rad_s", uniform, "scale")).contains("natural frequency"));
+        let choice = "distribution = \"choice\"\nvalues = [1.0, 0.0]";
+        assert!(e(&one("control.zeta", choice, "scale")).contains("its range reaches 0"));
+        let fine = "distribution = \"normal\"\nmean = 1.0\nsigma = 0.1";
+        assert!(resolved(&one("control.zeta", fine, "scale")).is_ok());
+        assert!(resolved(&one("control.zeta", uniform, "add")).is_ok());
+    }
+
     #[test]
     fn streams_are_independent_of_the_other_dispersions() {
-        let a = one("control.zeta", N01, "add");
+        let a = one("devices.wheels[rw1].initial_speed_rpm", N01, "add");
         let b = one("spacecraft.initial_rate_deg_s", N01, "set");
         let alone = resolved(&a).unwrap();
         let both = resolved(&format!("{b}{a}")).unwrap();
@@ -932,8 +955,8 @@ mod tests {
         assert!(
             e(&format!(
                 "{}{}",
-                one("control.zeta", N01, "add"),
-                one("control.zeta", N01, "set")
+                one("devices.wheels[rw1].initial_speed_rpm", N01, "add"),
+                one("devices.wheels[rw1].initial_speed_rpm", N01, "set")
             ))
             .contains("dispersed twice")
         );

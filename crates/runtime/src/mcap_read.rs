@@ -364,13 +364,16 @@ fn read_records(
             out.readable_to = record_at;
             // The writer opens a chunk with a placeholder header (length 2^64 - 1) and patches
             // it once the chunk's data is written: a file cut while a chunk was open shows it.
-            let unfinished = if opcode == mcap::records::op::CHUNK && body_len == u64::MAX {
-                " (a chunk the writer was still filling)"
+            let why = if opcode == mcap::records::op::CHUNK && body_len == u64::MAX {
+                format!(
+                    "bytes {record_at}..{len}: a chunk the writer was still filling (its header \
+                     not yet written)"
+                )
             } else {
-                ""
+                why
             };
             out.truncated = Some(format!(
-                "readable up to byte {record_at}; {why}{unfinished} (a run cut short)"
+                "readable up to byte {record_at}; {why} (a run cut short)"
             ));
             return Ok(out);
         }

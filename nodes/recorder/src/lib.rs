@@ -21,8 +21,11 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// Steps between two writes of the metrics' exact text (bounds what the process holds).
-pub const METRICS_FLUSH_STEPS: u64 = 1024;
+/// Steps between two writes of the metrics' exact text, each flushed to the OS: bounds what
+/// the process holds and, as the recording's chunks ([`adcs_runtime::recorder::CHUNK_STEPS`]),
+/// what a `kill -9` of the recorder loses (the launcher writes `summary.json` from what was
+/// flushed).
+pub const METRICS_FLUSH_STEPS: u64 = adcs_runtime::recorder::CHUNK_STEPS;
 
 /// Command line of `adcs-recorder`.
 #[derive(Debug, Parser)]
@@ -148,6 +151,7 @@ fn record(
         if k > 0 && k % METRICS_FLUSH_STEPS == 0 {
             metrics
                 .drain_exact(metrics_file)
+                .and_then(|()| std::io::Write::flush(metrics_file))
                 .map_err(|e| NodeError::Output(format!("metrics file: {e}")))?;
         }
         let changes = common::read_membership(&mut membership, k, &policy)?;
