@@ -467,6 +467,11 @@ fn faults_on_every_node_kind_are_survived_or_reported_naming_the_node() {
     let out = wait_for(&mut child, Duration::from_secs(120), "baseline");
     assert!(out.status.success(), "{}", describe(&[], &out));
     let mut rng = seed;
+    // Every trial runs, a failed one too (its panic is caught and counted), so that a campaign
+    // gives its figures: per node kind and fault, trials, passes and wall time.
+    let mut tally: std::collections::BTreeMap<String, (u32, u32, Duration)> = Default::default();
+    let mut failed: Vec<String> = Vec::new();
+    let campaign = Instant::now();
     for n in 0..trials() {
         // `ADCS_FAULT_ONLY=recorder,launcher` runs a subset of the node kinds.
         let only = std::env::var("ADCS_FAULT_ONLY").unwrap_or_default();
@@ -485,10 +490,38 @@ fn faults_on_every_node_kind_are_survived_or_reported_naming_the_node() {
                 };
                 let delay = Duration::from_millis(earliest + next(&mut rng) % 3000);
                 eprintln!("seed {seed}");
-                trial(&scn, &baseline, target, fault, delay, n);
+                let start = Instant::now();
+                let ok = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    trial(&scn, &baseline, target, fault, delay, n)
+                }))
+                .is_ok();
+                let t = tally.entry(format!("{} {fault:?}", target.0)).or_default();
+                t.0 += 1;
+                t.1 += u32::from(ok);
+                t.2 += start.elapsed();
+                if !ok {
+                    failed.push(format!(
+                        "{fault:?} of {} after {delay:?} (trial {n})",
+                        target.0
+                    ));
+                }
             }
         }
     }
     let _ = std::fs::remove_dir_all(&baseline);
     let _ = std::fs::remove_dir_all(&scn_dir);
+    eprintln!("fault campaign, seed {seed}: node fault trials passed mean_s");
+    for (k, (trials, passed, wall)) in &tally {
+        eprintln!(
+            "fault campaign: {k} {trials} {passed} {:.1}",
+            wall.as_secs_f64() / f64::from(*trials)
+        );
+    }
+    eprintln!(
+        "fault campaign: {} trials, {} failed, {:.0} s",
+        tally.values().map(|t| t.0).sum::<u32>(),
+        failed.len(),
+        campaign.elapsed().as_secs_f64()
+    );
+    assert!(failed.is_empty(), "failed trials: {}", failed.join("; "));
 }

@@ -369,3 +369,45 @@ fn a_sar_pass_outside_the_run_is_refused_with_the_field() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// What the long scenario fuzz run found (issue 17): a NaN target attitude passed the check and
+/// failed at set-up, a huge natural frequency passed it and made the first wheel command NaN.
+/// Both are refused with the field, by `scenario check` and `run` alike.
+#[test]
+fn bad_control_gains_and_targets_are_refused_with_the_field() {
+    let dir = out_dir("bad-control");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad.toml");
+    let p = path.to_string_lossy().to_string();
+    let text = std::fs::read_to_string(scenario("roll30.toml")).unwrap();
+    for (from, to, expected) in [
+        (
+            "zeta = 1.0",
+            "zeta = -1.0",
+            "control.zeta: is -1; expected a finite value > 0 and at most 100",
+        ),
+        (
+            "omega_n_rad_s = 0.1",
+            "omega_n_rad_s = 1e300",
+            "control.omega_n_rad_s: is 1000000",
+        ),
+        (
+            "target_euler123_deg = [0.0, 0.0, 0.0]",
+            "target_euler123_deg = [nan, 0.0, 0.0]",
+            "control.target_euler123_deg[0]: is NaN; expected a finite value in [-3600, 3600] deg",
+        ),
+    ] {
+        assert!(text.contains(from), "roll30.toml changed: {from}");
+        std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
+        for args in [vec!["scenario", "check", &p], vec!["run", &p, "--out", &p]] {
+            let out = adcs(&args);
+            let what = describe(&args, &out);
+            assert_eq!(out.status.code(), Some(2), "{what}");
+            assert!(
+                String::from_utf8_lossy(&out.stderr).contains(&format!("bad.toml: {expected}")),
+                "{what}"
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -32,6 +32,10 @@ pub const MIN_INERTIA_KG_M2: f64 = 1e-9;
 pub const MAX_INERTIA_KG_M2: f64 = 1e9;
 /// Largest initial body rate accepted \[deg/s\].
 pub const MAX_RATE_DEG_S: f64 = 3600.0;
+/// Largest PD natural frequency accepted \[rad/s\] (the thesis flies 0.1 and 0.01).
+pub const MAX_OMEGA_N_RAD_S: f64 = 10.0;
+/// Largest PD damping ratio accepted (the thesis flies 1.5 and 3).
+pub const MAX_ZETA: f64 = 100.0;
 
 /// Equatorial radius \[km\] (WGS-84), for the perigee check.
 const EARTH_RADIUS_KM: f64 = 6378.137;
@@ -189,17 +193,16 @@ pub fn check(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
             format!("is {up}; expected a finite period >= 0 s"),
         ));
     }
-    for (field, v) in [
-        ("control.omega_n_rad_s", s.control.omega_n_rad_s),
-        ("control.zeta", s.control.zeta),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(bad(
-                file,
-                field,
-                format!("is {v}; expected a finite value > 0"),
-            ));
-        }
+    check_gains(file, "control", s.control.omega_n_rad_s, s.control.zeta)?;
+    for (i, a) in s.control.target_euler123_deg.iter().enumerate() {
+        within(
+            file,
+            &format!("control.target_euler123_deg[{i}]"),
+            *a,
+            -MAX_ANGLE_DEG,
+            MAX_ANGLE_DEG,
+            " deg",
+        )?;
     }
     check_magnetic_validity(s, file)?;
     check_sar_passes(s, file)?;
@@ -303,6 +306,30 @@ fn check_magnetic_validity(s: &Scenario, file: &str) -> Result<(), ScenarioError
                     "{e} at the {at} of the run ({year:.3}, simulation.start_utc + \
                      duration_s); expected a model valid over the whole run"
                 ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// PD gains (eq. 152–153) `omega_n_rad_s` and `zeta` under `prefix`: finite, > 0 and at most
+/// [`MAX_OMEGA_N_RAD_S`] and [`MAX_ZETA`] (a huge gain overflows the commanded torque to NaN at
+/// step 0).
+pub fn check_gains(
+    file: &str,
+    prefix: &str,
+    omega_n_rad_s: f64,
+    zeta: f64,
+) -> Result<(), ScenarioError> {
+    for (key, v, hi, unit) in [
+        ("omega_n_rad_s", omega_n_rad_s, MAX_OMEGA_N_RAD_S, " rad/s"),
+        ("zeta", zeta, MAX_ZETA, ""),
+    ] {
+        if !(v.is_finite() && v > 0.0 && v <= hi) {
+            return Err(bad(
+                file,
+                &format!("{prefix}.{key}"),
+                format!("is {v}; expected a finite value > 0 and at most {hi}{unit}"),
             ));
         }
     }
@@ -497,6 +524,11 @@ fn check_timeline(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
                     }
                 }
             }
+            TimelineEvent::Gains {
+                omega_n_rad_s,
+                zeta,
+                ..
+            } => check_gains(file, &field, *omega_n_rad_s, *zeta)?,
             TimelineEvent::Attitude { euler123_deg, .. } => {
                 for (k, a) in euler123_deg.iter().enumerate() {
                     within(
