@@ -336,6 +336,18 @@ fn trial(
         std::thread::sleep(Duration::from_millis(10));
     };
     let run_id = registered_run(launcher).unwrap();
+    if target.1 == "adcs-recorder" {
+        // Into the recorder only once it has closed its first chunk (and flushed its first
+        // metrics), whatever the machine's load: what it wrote must then be readable.
+        let header_and_metadata = 4096;
+        while std::fs::metadata(dir.join("run.mcap")).map_or(0, |m| m.len()) < header_and_metadata {
+            assert!(
+                start.elapsed() < Duration::from_secs(60),
+                "{what}: no chunk written"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
     std::thread::sleep(delay);
     let injected = Instant::now();
     match fault {
@@ -437,9 +449,9 @@ fn trial(
         // A recorder killed (by us, or by the launcher after its grace when stopped forever)
         // cannot finalise: its file reads up to its last closed chunk.
         let torn = target.1 == "adcs-recorder";
-        // The recorder's faults come after 1.5 s (60 steps at 40×), past its first closed
-        // chunk, so its file must hold messages; `summary.json` counts the steps of the metrics
-        // it flushed (every CHUNK_STEPS steps too).
+        // The recorder's faults come after its first closed chunk, so its file must hold
+        // messages; `summary.json` counts the steps of the metrics it flushed (every
+        // CHUNK_STEPS steps too).
         let steps = if torn { u64::MAX } else { steps_reached(&dir) };
         if torn {
             assert!(
@@ -480,15 +492,9 @@ fn faults_on_every_node_kind_are_survived_or_reported_naming_the_node() {
             .filter(|t| only.is_empty() || only.split(',').any(|o| t.0.starts_with(o)))
         {
             for fault in [Fault::Kill, Fault::StopThenResume, Fault::StopForever] {
-                // Inject within the first half of the 7.5 s run (after start-up); into the
-                // recorder after 1.5 s (60 steps): late enough that it closed a chunk
-                // (`CHUNK_STEPS`), whose messages must then be readable.
-                let earliest = if target.1 == "adcs-recorder" {
-                    1500
-                } else {
-                    500
-                };
-                let delay = Duration::from_millis(earliest + next(&mut rng) % 3000);
+                // Inject within the first half of the 7.5 s run (after start-up; into the
+                // recorder after its first closed chunk, see `trial`).
+                let delay = Duration::from_millis(500 + next(&mut rng) % 3000);
                 eprintln!("seed {seed}");
                 let start = Instant::now();
                 let ok = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {

@@ -637,7 +637,11 @@ fn a_killed_node_fails_the_run_with_its_name() {
             .all(|(_, node, event)| event == "started" || (event == "lost" && node == "mtq")),
         "node log of the crashed run: {events:?}"
     );
-    assert!(events.contains(&(0, "mtq".to_string(), "started".to_string())));
+    // On a loaded machine the mtq may die before step 0 ended: then no node has started, and
+    // the recording (finalised: the launcher stops the waiting recorder with SIGTERM) is empty.
+    if !recorded_steps(&dir.join("run.mcap"), "/sensors").is_empty() {
+        assert!(events.contains(&(0, "mtq".to_string(), "started".to_string())));
+    }
     assert_eq!(shm_left_by(pid), Vec::<String>::new());
 }
 

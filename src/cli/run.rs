@@ -821,7 +821,10 @@ mod ipc {
             self.nodes.iter().all(|n| n.status.is_some())
         }
 
-        /// Waits up to `grace` for every child to end, then kills and reaps the rest.
+        /// Waits up to `grace` for every child to end; then (if they were not already asked)
+        /// asks the rest to stop with SIGTERM and waits up to `grace` again, so that a recorder
+        /// still waiting for a dead node finalises `run.mcap` instead of losing its last chunk;
+        /// then kills and reaps the rest.
         fn finish(&mut self, grace: Duration, terminated: bool) {
             let start = Instant::now();
             while !self.all_ended() && start.elapsed() < grace {
@@ -829,6 +832,38 @@ mod ipc {
                 std::thread::sleep(Duration::from_millis(5));
             }
             self.check(terminated);
+            if !terminated && !self.all_ended() {
+                let asked: Vec<(String, u32)> = self
+                    .nodes
+                    .iter()
+                    .filter(|n| n.status.is_none())
+                    .map(|n| (n.label.clone(), n.child.id()))
+                    .collect();
+                self.terminate();
+                let start = Instant::now();
+                while !self.all_ended() && start.elapsed() < grace {
+                    // `true`: a node's exit on this SIGTERM is not a failure of its own.
+                    self.check(true);
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                self.check(true);
+                for (label, pid) in asked {
+                    if self
+                        .nodes
+                        .iter()
+                        .any(|n| n.child.id() == pid && n.status.is_some())
+                    {
+                        self.failures.push((
+                            2,
+                            format!(
+                                "node {label} (pid {pid}) did not finish within {} s and was \
+                                 stopped (SIGTERM)",
+                                grace.as_secs()
+                            ),
+                        ));
+                    }
+                }
+            }
             for n in &mut self.nodes {
                 if n.status.is_none() {
                     let _ = n.child.kill();
