@@ -223,23 +223,46 @@ fn wait_for(child: &mut Child, limit: Duration, what: &str) -> std::process::Out
     out
 }
 
-/// The recording parses message by message up to its end (possibly a failure's end). A
-/// recorder killed with `kill -9` cannot finalise its file: then its messages read up to the
-/// torn end (the last complete record), which is all that `torn_end_allowed` accepts.
-fn recording_readable(mcap: &Path, torn_end_allowed: bool) -> usize {
-    let bytes = std::fs::read(mcap).unwrap();
-    let mut n = 0;
-    for m in mcap::MessageStream::new(&bytes).unwrap() {
-        match m {
-            Ok(_) => n += 1,
-            Err(e) if torn_end_allowed => {
-                eprintln!("recording of a killed recorder: {n} messages, then {e}");
-                break;
+/// The recording read by the checked reader behind `adcs export|replay|report`, message by
+/// message up to its end; returns the messages read. A finalised file must read to its footer.
+/// A recorder killed with `kill -9` cannot finalise its file (`torn_end_allowed`): it must read
+/// up to its last closed chunk (one every `CHUNK_STEPS` recorded steps), say where it stops,
+/// and hold messages if the run got that far (`steps_reached`: `u64::MAX` when the fault was
+/// injected late enough for a closed chunk, see the trials' delays).
+fn recording_readable(mcap: &Path, torn_end_allowed: bool, steps_reached: u64) -> u64 {
+    let read = adcs_runtime::mcap_read::read_mcap(mcap, &mut |_| Ok(()))
+        .unwrap_or_else(|e| panic!("{}: does not read: {e}", mcap.display()));
+    match &read.truncated {
+        None => {}
+        Some(why) if torn_end_allowed => {
+            eprintln!(
+                "recording of a killed recorder: {} messages, {} chunks; {why}",
+                read.messages, read.chunks_checked
+            );
+            assert!(why.contains("readable up to byte "), "{why}");
+            // The recorder may be up to a subscriber buffer (64 steps) behind the plant,
+            // whose steps `summary.json` counts, and loses its open chunk.
+            let chunk = adcs_runtime::recorder::CHUNK_STEPS;
+            if steps_reached > chunk + 64 {
+                assert!(
+                    read.messages > 0,
+                    "{}: 0 readable messages after {steps_reached} steps: {why}",
+                    mcap.display()
+                );
             }
-            Err(e) => panic!("{}: message {n} does not read: {e}", mcap.display()),
         }
+        Some(why) => panic!("{}: not finalised: {why}", mcap.display()),
     }
-    n
+    read.messages
+}
+
+/// The steps `summary.json` says the run reached.
+fn steps_reached(dir: &Path) -> u64 {
+    let s: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default(),
+    )
+    .unwrap_or_default();
+    s["steps"].as_u64().unwrap_or(0)
 }
 
 /// Nothing of run `run_id` is left: processes, shared memory, registry entry.
@@ -313,6 +336,18 @@ fn trial(
         std::thread::sleep(Duration::from_millis(10));
     };
     let run_id = registered_run(launcher).unwrap();
+    if target.1 == "adcs-recorder" {
+        // Into the recorder only once it has closed its first chunk (and flushed its first
+        // metrics), whatever the machine's load: what it wrote must then be readable.
+        let header_and_metadata = 4096;
+        while std::fs::metadata(dir.join("run.mcap")).map_or(0, |m| m.len()) < header_and_metadata {
+            assert!(
+                start.elapsed() < Duration::from_secs(60),
+                "{what}: no chunk written"
+            );
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
     std::thread::sleep(delay);
     let injected = Instant::now();
     match fault {
@@ -344,7 +379,7 @@ fn trial(
             Vec::<u32>::new(),
             "{what}: orphan nodes"
         );
-        recording_readable(&dir.join("run.mcap"), false);
+        recording_readable(&dir.join("run.mcap"), false, 0);
         // The next `adcs ps` collects the dead run's entry and resources.
         let ps = common::run(&["ps"]);
         assert!(
@@ -412,10 +447,20 @@ fn trial(
         );
         assert!(dir.join("summary.json").exists(), "{what}: no summary.json");
         // A recorder killed (by us, or by the launcher after its grace when stopped forever)
-        // cannot finalise: its file reads up to the torn end only. Known gap (issue 17): the
-        // unfinished chunk is lost, so such a recording may hold 0 readable messages.
+        // cannot finalise: its file reads up to its last closed chunk.
         let torn = target.1 == "adcs-recorder";
-        recording_readable(&dir.join("run.mcap"), torn);
+        // The recorder's faults come after its first closed chunk, so its file must hold
+        // messages; `summary.json` counts the steps of the metrics it flushed (every
+        // CHUNK_STEPS steps too).
+        let steps = if torn { u64::MAX } else { steps_reached(&dir) };
+        if torn {
+            assert!(
+                steps_reached(&dir) > 0,
+                "{what}: summary.json counts 0 steps"
+            );
+        }
+        let messages = recording_readable(&dir.join("run.mcap"), torn, steps);
+        eprintln!("{what}: {messages} messages readable");
     }
     assert_nothing_left(&run_id, &what);
     let _ = std::fs::remove_dir_all(&dir);
@@ -434,6 +479,11 @@ fn faults_on_every_node_kind_are_survived_or_reported_naming_the_node() {
     let out = wait_for(&mut child, Duration::from_secs(120), "baseline");
     assert!(out.status.success(), "{}", describe(&[], &out));
     let mut rng = seed;
+    // Every trial runs, a failed one too (its panic is caught and counted), so that a campaign
+    // gives its figures: per node kind and fault, trials, passes and wall time.
+    let mut tally: std::collections::BTreeMap<String, (u32, u32, Duration)> = Default::default();
+    let mut failed: Vec<String> = Vec::new();
+    let campaign = Instant::now();
     for n in 0..trials() {
         // `ADCS_FAULT_ONLY=recorder,launcher` runs a subset of the node kinds.
         let only = std::env::var("ADCS_FAULT_ONLY").unwrap_or_default();
@@ -442,22 +492,42 @@ fn faults_on_every_node_kind_are_survived_or_reported_naming_the_node() {
             .filter(|t| only.is_empty() || only.split(',').any(|o| t.0.starts_with(o)))
         {
             for fault in [Fault::Kill, Fault::StopThenResume, Fault::StopForever] {
-                // Known gap (issue 17, open): a launcher stopped past the watchdog and then
-                // resumed reports the nodes that gave up on it before itself. Run it with
-                // `ADCS_FAULT_LAUNCHER_STOP=1`.
-                if target.1 == "adcs"
-                    && fault == Fault::StopForever
-                    && std::env::var_os("ADCS_FAULT_LAUNCHER_STOP").is_none()
-                {
-                    continue;
-                }
-                // Inject within the first half of the 7.5 s run (after start-up).
+                // Inject within the first half of the 7.5 s run (after start-up; into the
+                // recorder after its first closed chunk, see `trial`).
                 let delay = Duration::from_millis(500 + next(&mut rng) % 3000);
                 eprintln!("seed {seed}");
-                trial(&scn, &baseline, target, fault, delay, n);
+                let start = Instant::now();
+                let ok = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    trial(&scn, &baseline, target, fault, delay, n)
+                }))
+                .is_ok();
+                let t = tally.entry(format!("{} {fault:?}", target.0)).or_default();
+                t.0 += 1;
+                t.1 += u32::from(ok);
+                t.2 += start.elapsed();
+                if !ok {
+                    failed.push(format!(
+                        "{fault:?} of {} after {delay:?} (trial {n})",
+                        target.0
+                    ));
+                }
             }
         }
     }
     let _ = std::fs::remove_dir_all(&baseline);
     let _ = std::fs::remove_dir_all(&scn_dir);
+    eprintln!("fault campaign, seed {seed}: node fault trials passed mean_s");
+    for (k, (trials, passed, wall)) in &tally {
+        eprintln!(
+            "fault campaign: {k} {trials} {passed} {:.1}",
+            wall.as_secs_f64() / f64::from(*trials)
+        );
+    }
+    eprintln!(
+        "fault campaign: {} trials, {} failed, {:.0} s",
+        tally.values().map(|t| t.0).sum::<u32>(),
+        failed.len(),
+        campaign.elapsed().as_secs_f64()
+    );
+    assert!(failed.is_empty(), "failed trials: {}", failed.join("; "));
 }

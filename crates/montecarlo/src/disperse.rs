@@ -206,6 +206,69 @@ fn device_from_name(name: &str) -> Result<adcs_plant::Device, String> {
         })
 }
 
+/// The nominal value of a target that must stay positive, and what it is.
+fn positive_gain(target: &Target, scenario: &Scenario) -> Option<(f64, &'static str)> {
+    match target {
+        Target::Zeta => Some((scenario.control.zeta, "a damping ratio")),
+        Target::OmegaN => Some((
+            scenario.control.omega_n_rad_s,
+            "a natural frequency [rad/s]",
+        )),
+        _ => None,
+    }
+}
+
+/// How many standard deviations below its mean a normal dispersion of a positive gain must
+/// stay positive: 5σ, a probability of 3·10⁻⁷ per run (the drawn values of every planned run
+/// are checked as well, by [`dispersed_scenario`]).
+pub const POSITIVE_SIGMAS: f64 = 5.0;
+
+/// Refuses, at planning, a dispersion of a gain that must stay positive (the PD law's `zeta`
+/// and `omega_n`) whose values can reach 0 or below: a bounded distribution over its whole
+/// range, a normal one within [`POSITIVE_SIGMAS`] of its mean. Otherwise such a campaign is
+/// planned and every run drawing a negative gain fails at set-up.
+fn check_positive_range(
+    label: &str,
+    what: &str,
+    nominal: f64,
+    distribution: &Distribution,
+    apply: Apply,
+) -> Result<(), String> {
+    let (lo, hi, normal) = match distribution {
+        Distribution::Uniform { low, high } => (*low, *high, false),
+        Distribution::Choice(v) => (
+            v.iter().copied().fold(f64::INFINITY, f64::min),
+            v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            false,
+        ),
+        Distribution::Normal { mean, sigma } => (
+            mean - POSITIVE_SIGMAS * sigma,
+            mean + POSITIVE_SIGMAS * sigma,
+            true,
+        ),
+    };
+    let (a, b) = (combine(apply, nominal, lo), combine(apply, nominal, hi));
+    let least = a.min(b);
+    if least.is_nan() || least <= 0.0 {
+        let range = if normal {
+            format!("its mean − {POSITIVE_SIGMAS}σ gives")
+        } else {
+            "its range reaches".to_string()
+        };
+        let how = match apply {
+            Apply::Set => "set",
+            Apply::Add => "add",
+            Apply::Scale => "scale",
+        };
+        return Err(format!(
+            "`{label}` is {what} and must stay > 0; with `apply = \"{how}\"` on the nominal \
+             {nominal}, {range} {least}; expected a distribution whose values stay > 0 \
+             (narrow it, or use a uniform range above 0)"
+        ));
+    }
+    Ok(())
+}
+
 /// Resolves the dispersions of a specification against the nominal scenario: parses every
 /// target path, expands `*`, and checks that what it names exists.
 ///
@@ -247,6 +310,10 @@ pub fn resolve(
                 return Err(err(format!(
                     "`mode` only belongs to a `timeline.fail_wheel[…]` target, not `{label}`"
                 )));
+            }
+            if let Some((nominal, what)) = positive_gain(&target, scenario) {
+                check_positive_range(&label, what, nominal, &distribution, spec.apply)
+                    .map_err(err)?;
             }
             out.push(Dispersion {
                 label,
@@ -655,8 +722,10 @@ pub fn dispersed_scenario(
         apply(d, &v, &mut s)?;
         drawn.extend(v);
     }
-    s.plant_setup()
-        .map_err(|e| format!("dispersed scenario: {e}"))?;
+    // Every check of `adcs scenario check`, not only the plant's: a dispersed value the run
+    // would refuse at set-up is refused here, at planning.
+    s.check(&format!("the dispersed scenario of seed {run_seed}"))
+        .map_err(|e| e.to_string())?;
     Ok((s, drawn))
 }
 
@@ -703,7 +772,7 @@ mod tests {
             assert!((v - var).abs() < 4.0 * se_var, "{}: var {v}", d.label);
         };
         let d = resolved(&one(
-            "control.zeta",
+            "devices.wheels[rw1].initial_speed_rpm",
             "distribution = \"normal\"\nmean = 2.0\nsigma = 0.5",
             "set",
         ))
@@ -718,7 +787,7 @@ mod tests {
         check(&d[0], 1.0, 16.0 / 12.0, 4f64.powi(4) / 80.0);
         // A choice of {0, 1, 5}: mean 2, variance (4 + 1 + 9)/3, µ4 = (16 + 1 + 81)/3.
         let d = resolved(&one(
-            "control.zeta",
+            "devices.wheels[rw1].initial_speed_rpm",
             "distribution = \"choice\"\nvalues = [0.0, 1.0, 5.0]",
             "set",
         ))
@@ -726,9 +795,32 @@ mod tests {
         check(&d[0], 2.0, 14.0 / 3.0, 98.0 / 3.0);
     }
 
+    /// A gain that must stay positive (`zeta`, `omega_n`) cannot be dispersed to 0 or below
+    /// (issue 17): refused when resolved, at planning, over the distribution's range (a normal
+    /// one within 5σ); a dispersion that stays positive is kept.
+    #[test]
+    fn a_dispersion_that_can_make_a_gain_non_positive_is_refused() {
+        let e = |text: &str| resolved(text).unwrap_err().1;
+        let zeta = nominal().control.zeta;
+        let err = e(&one("control.zeta", N01, "add"));
+        assert!(
+            err.contains("`control.zeta` is a damping ratio and must stay > 0")
+                && err.contains(&format!("its mean − 5σ gives {}", zeta - 5.0)),
+            "{err}"
+        );
+        let uniform = "distribution = \"uniform\"\nlow = -0.5\nhigh = 2.0";
+        assert!(e(&one("control.zeta", uniform, "set")).contains("its range reaches -0.5"));
+        assert!(e(&one("control.omega_n_rad_s", uniform, "scale")).contains("natural frequency"));
+        let choice = "distribution = \"choice\"\nvalues = [1.0, 0.0]";
+        assert!(e(&one("control.zeta", choice, "scale")).contains("its range reaches 0"));
+        let fine = "distribution = \"normal\"\nmean = 1.0\nsigma = 0.1";
+        assert!(resolved(&one("control.zeta", fine, "scale")).is_ok());
+        assert!(resolved(&one("control.zeta", uniform, "add")).is_ok());
+    }
+
     #[test]
     fn streams_are_independent_of_the_other_dispersions() {
-        let a = one("control.zeta", N01, "add");
+        let a = one("devices.wheels[rw1].initial_speed_rpm", N01, "add");
         let b = one("spacecraft.initial_rate_deg_s", N01, "set");
         let alone = resolved(&a).unwrap();
         let both = resolved(&format!("{b}{a}")).unwrap();
@@ -863,8 +955,8 @@ mod tests {
         assert!(
             e(&format!(
                 "{}{}",
-                one("control.zeta", N01, "add"),
-                one("control.zeta", N01, "set")
+                one("devices.wheels[rw1].initial_speed_rpm", N01, "add"),
+                one("devices.wheels[rw1].initial_speed_rpm", N01, "set")
             ))
             .contains("dispersed twice")
         );

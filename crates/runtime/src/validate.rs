@@ -32,6 +32,10 @@ pub const MIN_INERTIA_KG_M2: f64 = 1e-9;
 pub const MAX_INERTIA_KG_M2: f64 = 1e9;
 /// Largest initial body rate accepted \[deg/s\].
 pub const MAX_RATE_DEG_S: f64 = 3600.0;
+/// Largest PD natural frequency accepted \[rad/s\] (the thesis flies 0.1 and 0.01).
+pub const MAX_OMEGA_N_RAD_S: f64 = 10.0;
+/// Largest PD damping ratio accepted (the thesis flies 1.5 and 3).
+pub const MAX_ZETA: f64 = 100.0;
 
 /// Equatorial radius \[km\] (WGS-84), for the perigee check.
 const EARTH_RADIUS_KM: f64 = 6378.137;
@@ -189,7 +193,19 @@ pub fn check(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
             format!("is {up}; expected a finite period >= 0 s"),
         ));
     }
+    check_gains(file, "control", s.control.omega_n_rad_s, s.control.zeta)?;
+    for (i, a) in s.control.target_euler123_deg.iter().enumerate() {
+        within(
+            file,
+            &format!("control.target_euler123_deg[{i}]"),
+            *a,
+            -MAX_ANGLE_DEG,
+            MAX_ANGLE_DEG,
+            " deg",
+        )?;
+    }
     check_magnetic_validity(s, file)?;
+    check_sar_passes(s, file)?;
     check_wheels(s, file)?;
     check_timeline(s, file)?;
     Ok(())
@@ -292,6 +308,84 @@ fn check_magnetic_validity(s: &Scenario, file: &str) -> Result<(), ScenarioError
                 ),
             ));
         }
+    }
+    Ok(())
+}
+
+/// PD gains (eq. 152–153) `omega_n_rad_s` and `zeta` under `prefix`: finite, > 0 and at most
+/// [`MAX_OMEGA_N_RAD_S`] and [`MAX_ZETA`] (a huge gain overflows the commanded torque to NaN at
+/// step 0).
+pub fn check_gains(
+    file: &str,
+    prefix: &str,
+    omega_n_rad_s: f64,
+    zeta: f64,
+) -> Result<(), ScenarioError> {
+    for (key, v, hi, unit) in [
+        ("omega_n_rad_s", omega_n_rad_s, MAX_OMEGA_N_RAD_S, " rad/s"),
+        ("zeta", zeta, MAX_ZETA, ""),
+    ] {
+        if !(v.is_finite() && v > 0.0 && v <= hi) {
+            return Err(bad(
+                file,
+                &format!("{prefix}.{key}"),
+                format!("is {v}; expected a finite value > 0 and at most {hi}{unit}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Every SAR pass of `[modes]` lies within the run (a pass before the start or after the end is
+/// never flown: a typo in its date, or a run cut shorter than its mission), in time order.
+fn check_sar_passes(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
+    let Some(modes) = &s.modes else {
+        return Ok(());
+    };
+    let Ok(start) = parse_utc(&s.simulation.start_utc) else {
+        return Ok(()); // named by the caller's check of start_utc
+    };
+    let end_s = s.simulation.duration_s;
+    let mut previous: Option<f64> = None;
+    for (i, pass) in modes.sar.iter().enumerate() {
+        let field = format!("modes.sar[{i}].utc");
+        let Ok(at) = parse_utc(&pass.utc) else {
+            return Ok(()); // named by the mode machines' own check, which ran before
+        };
+        let t = (at - start).to_seconds();
+        if !(0.0..=end_s).contains(&t) {
+            let when = if t < 0.0 {
+                format!("{:.0} s before the start", -t)
+            } else {
+                format!(
+                    "{:.0} s after the start, {:.0} s past the end",
+                    t,
+                    t - end_s
+                )
+            };
+            return Err(bad(
+                file,
+                &field,
+                format!(
+                    "is {}, {when} of the run (simulation.start_utc {}, duration_s {end_s}); \
+                     expected a pass within the run: remove it, or move the run to cover it",
+                    pass.utc, s.simulation.start_utc
+                ),
+            ));
+        }
+        if let Some(p) = previous
+            && t < p
+        {
+            return Err(bad(
+                file,
+                &field,
+                format!(
+                    "is {}, before the previous pass; expected the passes in time order",
+                    pass.utc
+                ),
+            ));
+        }
+        previous = Some(t);
     }
     Ok(())
 }
@@ -430,6 +524,11 @@ fn check_timeline(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
                     }
                 }
             }
+            TimelineEvent::Gains {
+                omega_n_rad_s,
+                zeta,
+                ..
+            } => check_gains(file, &field, *omega_n_rad_s, *zeta)?,
             TimelineEvent::Attitude { euler123_deg, .. } => {
                 for (k, a) in euler123_deg.iter().enumerate() {
                     within(
