@@ -336,9 +336,11 @@ fn trial(
         std::thread::sleep(Duration::from_millis(10));
     };
     let run_id = registered_run(launcher).unwrap();
-    if target.1 == "adcs-recorder" {
+    if target.1 == "adcs-recorder" || target.1 == "adcs-wheel" {
         // Into the recorder only once it has closed its first chunk (and flushed its first
-        // metrics), whatever the machine's load: what it wrote must then be readable.
+        // metrics), whatever the machine's load: what it wrote must then be readable. Into a
+        // wheel only then too: the run is past step 0 (a wheel that dies before step 0 has
+        // completed fails the run at once, named first: a set-up failure, tests/python.rs).
         let header_and_metadata = 4096;
         while std::fs::metadata(dir.join("run.mcap")).map_or(0, |m| m.len()) < header_and_metadata {
             assert!(
