@@ -4,7 +4,7 @@
 //! independent model of eq. 151, run-time gain switching, and the steady state of figs 56–57.
 //!
 //! Each test says what its truth is. Thesis numbers that our model cannot reproduce exactly
-//! (the inertia matrices are lost, NOTES §3) are asserted as rankings or within stated factors,
+//! (the inertia matrices are lost, docs/design-notes.md §3) are asserted as rankings or within stated factors,
 //! and the differences are explained in docs/DIFFERENCES.md.
 
 mod common;
@@ -39,7 +39,7 @@ fn f(v: &serde_json::Value) -> f64 {
 /// inertia: they are asserted within a factor [`DETUMBLE_TIME_FACTOR`] of the thesis'.
 #[test]
 fn table8_detumbling_ranking_and_times() {
-    /// Our stowed inertia is a uniform-density model; the thesis' is unknown (NOTES §3). The
+    /// Our stowed inertia is a uniform-density model; the thesis' is unknown (docs/design-notes.md §3). The
     /// detumbling time of a saturated torquer is ∝ J ω / (m B): a factor 2.5 covers a plausible
     /// inertia range, not a fit (measured: 1.80–1.97).
     const DETUMBLE_TIME_FACTOR: f64 = 2.5;
@@ -89,7 +89,7 @@ fn table8_detumbling_ranking_and_times() {
         * (1.0 + f(&doc["inclination_deg"]).to_radians().sin())
         * f(&doc["j_min_kg_m2"]);
     assert!((k - f(&doc["k_star_nms"])).abs() < 1e-12 * k);
-    // J2 sun-synchronous inclination at 500 km (NOTES §3: 97.40°).
+    // J2 sun-synchronous inclination at 500 km (docs/design-notes.md §3: 97.40°).
     assert!((f(&doc["inclination_deg"]) - 97.40).abs() < 0.02);
 }
 

@@ -1,5 +1,5 @@
 //! `adcs distortion`: what the blind dot distribution (eq. 132) does to the commanded torque of a
-//! wheel assembly, and what that does to the closed loop (thesis §9, §10.2, NOTES §3).
+//! wheel assembly, and what that does to the closed loop (thesis §9, §10.2, docs/design-notes.md §3).
 //!
 //! With the dot law each wheel applies `u_l = w_l·L`, so the body receives `D Dᵀ L`: the general
 //! distortion is the full matrix 𝔻 = D·Dᵀ (eq. 133 corrected). Along a principal direction of 𝔻

@@ -197,7 +197,7 @@ impl WheelAssembly {
     }
 
     /// The distortion matrix of the dot distribution, `𝔻 = D Dᵀ` (eq. 133 in its general form,
-    /// NOTES §3), summed in wheel order ([`distortion_of`]).
+    /// docs/design-notes.md §3), summed in wheel order ([`distortion_of`]).
     pub fn distortion_matrix(&self) -> Matrix3<f64> {
         distortion_of(&self.axes())
     }
@@ -335,7 +335,7 @@ mod tests {
             a.wheels().iter().map(|w| w.id).collect::<Vec<_>>(),
             [1, 2, 3]
         );
-        // After a wheel loss the distortion is no longer diagonal (NOTES §3).
+        // After a wheel loss the distortion is no longer diagonal (docs/design-notes.md §3).
         assert!(a.distortion_matrix()[(1, 2)].abs() > 0.1);
         let tri = WheelAssembly::orthogonal_triad();
         assert_eq!(tri.without(9), tri);

@@ -9,7 +9,7 @@
 //! | [`wheel`] | brushless DC motor, friction, torque PID with anti-windup, limits, failure modes | §7.6 eq. 93–97, table 7, figs 35–37 |
 //! | [`assembly`] | wheel axis layouts: triad, 4-wheel pyramid, 6-wheel pyramid, two pyramids, any list | §7.6.1 eq. 98–101, §9 eq. 133–140 |
 //!
-//! Sign convention, end to end (NOTES §2): a wheel torque is the torque the motor applies to its
+//! Sign convention, end to end (docs/design-notes.md §2): a wheel torque is the torque the motor applies to its
 //! rotor about the rotor's spin axis; positive accelerates the rotor positively; the body feels
 //! the opposite (eq. 21, `L − L^w`).
 //!

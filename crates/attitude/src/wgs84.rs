@@ -15,7 +15,7 @@
 //!   convergence (2–3 passes anywhere from the surface to GEO), then the height from the
 //!   closest-approach formula `h = p cos φ + z sin φ − a √(1 − e² sin² φ)`, well conditioned at all
 //!   latitudes including the poles. Own implementation, checked against SOFA and pyerfa.
-//! - **NED → ECEF** (thesis eq. 22, **corrected**, NOTES §3): row 1, column 3 is `−cos φ cos λ`
+//! - **NED → ECEF** (thesis eq. 22, **corrected**, docs/design-notes.md §3): row 1, column 3 is `−cos φ cos λ`
 //!   (printed `−cos φ sin λ`); "North-East-Up" in §4.4.5 means North-East-Down. The columns are
 //!   the north, east and down unit vectors in ECEF.
 //!
@@ -114,7 +114,7 @@ pub fn ned_to_ecef(lat_rad: f64, lon_rad: f64) -> Matrix3<f64> {
     Matrix3::new(
         -sp * cl,
         -sl,
-        -cp * cl, // eq. 22 prints −cos φ sin λ here (NOTES §3)
+        -cp * cl, // eq. 22 prints −cos φ sin λ here (docs/design-notes.md §3)
         -sp * sl,
         cl,
         -cp * sl,

@@ -6,7 +6,7 @@
 //! [`BusNode`]; it publishes the messages of `adcs-messages` on the services of
 //! [`adcs_messages::SERVICES`] through zero-copy shared memory (iceoryx2 0.10.0) and waits for its
 //! inputs of step *k* with [`Subscriber::wait_for_step`]. Node logic stays plain code; this crate is
-//! the thin adapter (design NOTES §4).
+//! the thin adapter (docs/design-notes.md §4).
 //!
 //! # Determinism rules implemented here
 //! - Inputs are matched by step number, never "latest sample": [`Subscriber::wait_for_step`]
@@ -14,7 +14,7 @@
 //!   [`BusError::StepSkipped`] when a later step arrives first.
 //! - Events are only wake-ups: every [`Publisher::send`] publishes the sample and then notifies the
 //!   service's companion event service (same name, event pattern); a waiting subscriber drains its
-//!   listener (NOTES §5: a listener that is not drained keeps firing) and then drains its
+//!   listener (docs/design-notes.md §5: a listener that is not drained keeps firing) and then drains its
 //!   subscriber. A [`BusNode::polled_subscriber`] has no listener: the node reads it once its
 //!   causally last input, waited for with [`Subscriber::wait_for_arrival`], has arrived, so a
 //!   process wakes once per step rather than once per input (the order is argued in

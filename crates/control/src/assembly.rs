@@ -7,7 +7,7 @@
 //!
 //! `D = [w₁ … w_n]` is the 3×n matrix of unit spin axes in body components (eq. 99: the body
 //! feels `−D u` for motor-on-wheel torques `u`). From it:
-//! - the distortion of the dot distribution, `𝔻 = D Dᵀ` ([`distortion_of`]; NOTES §3 on
+//! - the distortion of the dot distribution, `𝔻 = D Dᵀ` ([`distortion_of`]; docs/design-notes.md §3 on
 //!   eq. 133: the general distortion is this full 3×3 matrix, since the dot law commands
 //!   `u = Dᵀ L` and the wheels deliver `D Dᵀ L`; it reduces to eq. 136 and 140 for symmetric
 //!   pyramids and is non-diagonal after a wheel loss);
@@ -27,7 +27,7 @@ use nalgebra::{DMatrix, Unit, Vector3};
 pub(crate) use adcs_actuators::assembly::gram_pseudo_inverse;
 pub use adcs_actuators::assembly::{RANK_TOLERANCE, WheelAssembly, WheelAxis, distortion_of};
 
-/// Identifier of one reaction wheel; registries are sorted by it (NOTES §4: sums in wheel-id order).
+/// Identifier of one reaction wheel; registries are sorted by it (docs/design-notes.md §4: sums in wheel-id order).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct WheelId(pub u32);
 

@@ -3,7 +3,7 @@
 //! # What is modelled
 //! Five dipole laws for three magnetorquers on the body axes (`L_mag = m × B` acts on the body):
 //! - **Gyro feedback** (eq. 163): `m = (k/‖B‖²) ω × B`, giving `L = −k (I − b bᵀ) ω`
-//!   (eq. 164 with `b = B/‖B‖`, NOTES §3), so `ω · L ≤ 0` (Lyapunov).
+//!   (eq. 164 with `b = B/‖B‖`, docs/design-notes.md §3), so `ω · L ≤ 0` (Lyapunov).
 //! - **Gyro feedback, dynamic gain** (eq. 170–171): the same with `k** = k/(φ p + ε)`,
 //!   `p = ‖ω̂‖/(√3 ω_max)` clamped to `[0, 1]` (a gyro saturating at `ω_max` per axis cannot
 //!   report more).

@@ -1,7 +1,7 @@
 //! How the distribution distorts the control law (thesis §9 eq. 133–140, §10.2 eq. 155–162).
 //!
 //! # What is modelled
-//! With the dot distribution the wheels deliver `𝔻 L` instead of `L`, `𝔻 = D Dᵀ` (NOTES §3 on
+//! With the dot distribution the wheels deliver `𝔻 L` instead of `L`, `𝔻 = D Dᵀ` (docs/design-notes.md §3 on
 //! eq. 133). Substituting eq. 154 (eq. 156–157): the loop sees `ω_n² 𝔻` and `ζ ω_n 𝔻` in
 //! place of `ω_n²` and `ζ ω_n`. Along a principal direction of `𝔻` with eigenvalue `λ`:
 //! `ω̌_n² = λ ω_n²` and `2 ζ̌ ω̌_n = 2 ζ ω_n λ`, so **`ω̌_n = √λ ω_n` and `ζ̌ = √λ ζ`** — the

@@ -14,7 +14,7 @@
 //! | [`detumble`] | gyro feedback, B-dot and bang-bang detumbling, `k*`, dipole saturation, duty cycle (re-exported from `adcs_actuators::magnetorquer`) | eq. 163–171, table 8 |
 //! | [`momentum`] | magnetic desaturation, attitude (pitch) desaturation, blind null-space momentum management | eq. 172–179 |
 //!
-//! # Sign convention, end to end (NOTES §2)
+//! # Sign convention, end to end (docs/design-notes.md §2)
 //!
 //! The control torque `L_control` of eq. 146/154 is the torque **the motor applies to the wheel**;
 //! the body feels `−L_control` (eq. 21: `L − L^w`). That is why eq. 146 carries no minus sign.

@@ -8,7 +8,7 @@
 //! diagonal `J` these are the per-axis gains `2 J_ii ω_n²`, `2 J_ii ζ ω_n`).
 //!
 //! - `L_control` is the torque the motors apply to the wheels; the body feels `−L_control`
-//!   (NOTES §2, "no minus sign" in the thesis). For small errors the body obeys
+//!   (docs/design-notes.md §2, "no minus sign" in the thesis). For small errors the body obeys
 //!   `J δθ̈ = −K_p δθ/2 − K_d δθ̇`, i.e. `δθ̈ + 2ζω_n δθ̇ + ω_n² δθ = 0` (eq. 151–152) — exactly
 //!   decoupled even for a non-diagonal `J`, because the gains carry the full `J`.
 //! - `sign(δq̄₄)` (anti-unwinding) uses `sign(0) = +1`.

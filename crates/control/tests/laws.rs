@@ -253,7 +253,7 @@ fn double_pyramid_and_triad() {
 
 /// Wheel loss: the 30° pyramid without wheel 4 (0, −c, s) has, by hand,
 /// 𝔻 = [[2c², 0, 0], [0, c², cs], [0, cs, 3s²]] = [[1.5, 0, 0], [0, 0.75, √3/4], [0, √3/4, 0.75]]
-/// (NOTES §3: non-diagonal after a loss).
+/// (docs/design-notes.md §3: non-diagonal after a loss).
 #[test]
 fn wheel_loss_distortion_is_full_matrix() {
     let asm = WheelAssembly::pyramid4(deg(30.0)).without(4);
@@ -540,7 +540,7 @@ fn gains_eq153_by_hand() {
 
 /// Eq. 146 by hand: body rolled +10° from an inertial target and rotating at +0.01 rad/s about x.
 /// δq = (sin 5°, 0, 0, cos 5°), L_x = K_p sin 5° + K_d (1 + sin²5°) 0.01 — positive: the motor
-/// pushes the wheel +x, the body feels −x, restoring (NOTES §2).
+/// pushes the wheel +x, the body feels −x, restoring (docs/design-notes.md §2).
 #[test]
 fn pd_torque_by_hand_and_sign() {
     let g = PdGains::dynamic(&inertia()).unwrap();

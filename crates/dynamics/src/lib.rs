@@ -11,7 +11,7 @@
 //! ```
 //!
 //! Each free rotor obeys `J∥_l (w_l·ω̇ + Ω̇_l) = u_l`, with `u_l` the **motor torque on the rotor**
-//! (NOTES §2: the body feels `−u_l w_l`). Substituting into `dH/dt + ω × H = L` gives
+//! (docs/design-notes.md §2: the body feels `−u_l w_l`). Substituting into `dH/dt + ω × H = L` gives
 //!
 //! ```text
 //! (J + Σ_stuck J∥ w wᵀ) ω̇ = L − Σ_free u_l w_l − ω × H                  (eq. 21 with L^w = Σ u_l w_l)

@@ -8,7 +8,7 @@
 //! sphere of radius R when
 //!
 //! `α > α_eclipse = π − arcsin(R / |r|)`   (eq. 52, **corrected**: the thesis prints R/(R − h);
-//! with |r| = R + h it is `π − arcsin(R/(R + h))`, NOTES §3).
+//! with |r| = R + h it is `π − arcsin(R/(R + h))`, docs/design-notes.md §3).
 //!
 //! This is exactly the cylinder condition (behind the terminator plane and within R of the
 //! shadow axis). |r| is used directly, so no separate altitude is needed.

@@ -11,7 +11,7 @@
 //! | [`mod@eclipse`] | cylindrical shadow with atmospheric / pre-eclipse margins | eq. 51–52, §11 |
 //!
 //! All quantities are SI inside (m, s, rad); the thesis' printing errors are corrected where
-//! noted in each module (see NOTES §3 of the design notes).
+//! noted in each module (see docs/design-notes.md §3 of the design notes).
 //!
 //! Typical use (one simulation step):
 //! ```

@@ -22,10 +22,10 @@
 //!
 //! # Corrections to the thesis
 //! - §5.2 states i = 97.461° for a 500 km circular SSO. J2 gives **97.402°** (with R = 6378.137
-//!   km, J2 = 1.082 63e-3); 97.461° belongs to ≈ 515.6 km (NOTES §3). The inclination is
+//!   km, J2 = 1.082 63e-3); 97.461° belongs to ≈ 515.6 km (docs/design-notes.md §3). The inclination is
 //!   computed, never hard-coded.
 //! - §5.4 (after eq. 46) sets Ω0 = λ (ecliptic longitude) for a noon orbit; the node must be at
-//!   the Sun's **right ascension** α (NOTES §3): Ω0 = α + (LTAN − 12 h)·15°/h.
+//!   the Sun's **right ascension** α (docs/design-notes.md §3): Ω0 = α + (LTAN − 12 h)·15°/h.
 //!
 //! # Assumptions and limitations
 //! - Two-body motion plus *secular* J2 drift of the angles only; no short-period J2 terms, drag,
@@ -35,7 +35,7 @@
 //! - The altitude of [`SunSynchronousSpec`] is `a − R_E` (equatorial radius); the start latitude
 //!   is **geocentric** (it differs from geodetic by up to 0.19°) since `sin φ = sin i sin u` holds on
 //!   the sphere of directions.
-//! - LTAN is measured against the *true* Sun's right ascension (as the brief and NOTES ask), not
+//! - LTAN is measured against the *true* Sun's right ascension (as the brief and docs/design-notes.md ask), not
 //!   the mean Sun: the two differ by the equation of time (up to ±16 min, ±4° of node).
 //! - Simulated time enters as `t = SimTime::as_secs_f64()`; n·t is reduced modulo 2π before use.
 
@@ -659,7 +659,7 @@ impl SunSynchronousSpec {
     /// Classical elements at `epoch`.
     ///
     /// - i from [`sun_synchronous_inclination_rad`];
-    /// - Ω0 = α☉(epoch) + (LTAN − 12 h) · 15°/h (Sun's right ascension, NOTES §3 on eq. 46);
+    /// - Ω0 = α☉(epoch) + (LTAN − 12 h) · 15°/h (Sun's right ascension, docs/design-notes.md §3 on eq. 46);
     /// - argument of latitude u = asin(sin φ / sin i) ascending, π − that descending;
     /// - true anomaly ν = u − ω, then M0 from ν.
     ///

@@ -15,7 +15,7 @@
 //!   day**; **decimal year** `year + (doy − 1) / days_in_year` for the magnetic model.
 //! - **GMST** (eq. 47–49, IAU 1982 model of Aoki et al. 1982) in [`gmst82_rad`] / [`gmst_rad`].
 //!
-//! # Corrections to the thesis (NOTES §3)
+//! # Corrections to the thesis (docs/design-notes.md §3)
 //! - eq. 48: the cubic term is `−6.2 × 10⁻⁶ T³` (printed `−6.2 × 10⁶`).
 //! - eq. 49: the reduced value in seconds is divided by 240 s/° to get degrees (printed /86400).
 //! - The thesis evaluates the T² and T³ terms at 0 h UT (T0, eq. 47) and adds

@@ -6,7 +6,7 @@
 //!   (nalgebra: `q_true = q̂ * δq`), and `Δb = b_true − b̂` the gyro bias error. The reference
 //!   quaternion `q̂` and the bias `b̂` are kept outside the state; the filter stores only the 6×6
 //!   covariance `P`. `a_g` is zero between updates (reset, eq. 131).
-//! - **Gyro model** (eq. 109–110 in the standard Markley & Crassidis form, NOTES §3: the thesis
+//! - **Gyro model** (eq. 109–110 in the standard Markley & Crassidis form, docs/design-notes.md §3: the thesis
 //!   swaps the names): `ω̃ = ω + b + η_v`, `ḃ = η_u`, with `σ_v` the rate white noise (ARW,
 //!   rad/√s) and `σ_u` the bias random walk (rad/s^{3/2}).
 //! - **Propagation** (eq. 112–122): `ω̂ = ω̃ − b̂`; `q̂ ← q̂ ⊗ exp(ω̂ Δt)` with the closed-form
@@ -712,7 +712,7 @@ pub fn transition_matrix(omega_b: &Vector3<f64>, dt_s: f64) -> Matrix6 {
     phi
 }
 
-/// Discrete process noise `Q` of eq. 122 (standard σ names, NOTES §3).
+/// Discrete process noise `Q` of eq. 122 (standard σ names, docs/design-notes.md §3).
 pub fn process_noise(noise: &GyroNoise, dt_s: f64) -> Matrix6 {
     let sv2 = noise.sigma_v_rad_per_sqrt_s.powi(2);
     let su2 = noise.sigma_u_rad_per_s_per_sqrt_s.powi(2);

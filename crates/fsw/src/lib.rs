@@ -20,9 +20,9 @@
 //! - Quaternions on the bus are the thesis' scalar-last `[q1, q2, q3, q4]`; inside they are
 //!   nalgebra [`nalgebra::UnitQuaternion`]s mapped by `adcs-attitude`.
 //! - Wheel torques are motor-on-wheel (eq. 146 has no minus sign; the body feels the opposite,
-//!   NOTES §2). Dipoles act on the body directly (`L = m × B`).
+//!   docs/design-notes.md §2). Dipoles act on the body directly (`L = m × B`).
 //! - Every output message is stamped with the step number passed to `step`. The engine matches
-//!   inputs by step (NOTES §4); a node uses what it is given and never looks for a "latest" sample.
+//!   inputs by step (docs/design-notes.md §4); a node uses what it is given and never looks for a "latest" sample.
 //! - Absent inputs are `None` or a cleared `valid` bit, never zeros taken as data.
 //!
 //! # Configuration

@@ -12,7 +12,7 @@
 //!    So the wheel subtracts it as it is and the result equals
 //!    [`adcs_control::pd::pd_control`] evaluated by the ADS;
 //! 4. `L = K_p sign(δq̄₄) δq̄₁:₃ + K_d (1 + δq̄₁:₃ᵀδq̄₁:₃) ω_local` ([`pd_torque`], eq. 146): the
-//!    motor-on-wheel torque vector, no minus sign (NOTES §2);
+//!    motor-on-wheel torque vector, no minus sign (docs/design-notes.md §2);
 //! 5. the own share with the configured [`DistributionLaw`]:
 //!    - `dot`: `u = w · L` (eq. 132, the thesis);
 //!    - `pseudo_inverse`: the own row of the central pseudo-inverse `Dᵀ(DDᵀ)⁻¹` (eq. 101–102) of

@@ -242,7 +242,7 @@ fn four_independent_wheel_nodes_close_the_loop_on_a_30_deg_roll() {
     }
 }
 
-/// Same inputs, same outputs, bit for bit (NOTES §4).
+/// Same inputs, same outputs, bit for bit (docs/design-notes.md §4).
 #[test]
 fn closed_loop_is_bit_identical_across_runs() {
     let a = run(DistributionLaw::Dot);

@@ -7,7 +7,7 @@
 //! * ECEF → geodetic is Bowring's iteration on the reduced latitude, converged to ~1e-15 rad,
 //!   with the height `h = p cos φ + z sin φ − a √(1 − e² sin² φ)`, which is well conditioned at
 //!   all latitudes including the poles (checked there against SOFA and pyerfa).
-//! * NED → ECEF is thesis eq. 22 **with the printing error fixed** (NOTES §3): row 1, column 3 is
+//! * NED → ECEF is thesis eq. 22 **with the printing error fixed** (docs/design-notes.md §3): row 1, column 3 is
 //!   `−cos φ cos λ` (printed `−cos φ sin λ`). The columns are the north, east and down unit
 //!   vectors expressed in ECEF.
 

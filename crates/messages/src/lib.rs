@@ -13,7 +13,7 @@
 //!   with explicit zeroed `_pad` fields so there are no implicit padding bytes (a test checks
 //!   `size_of` equals the sum of the field sizes, so the bytes on the bus are fully defined).
 //! - Every message starts with `step: u64`, the lockstep step it belongs to; consumers match inputs
-//!   by step, never "latest sample" (design NOTES §4).
+//!   by step, never "latest sample" (docs/design-notes.md §4).
 //! - Every message has a `valid: u32` bit set: absent data is a cleared bit, never zeros that look
 //!   like data. The bits of each message are constants in the message's `impl` block.
 //! - Enumerations travel as `u32`; [`WheelHealth`], [`AnnounceAction`] and [`MembershipChange`]
@@ -305,7 +305,7 @@ impl WheelTelemetry {
 
 bus_message! {
     /// Motor torque command of one wheel (wheel → plant). The torque is the one the motor applies to
-    /// the wheel; the body feels the opposite (thesis eq. 21, NOTES §2).
+    /// the wheel; the body feels the opposite (thesis eq. 21, docs/design-notes.md §2).
     pub struct WheelCommand = "adcs::WheelCommand::v1" {
         /// Lockstep step.
         pub step: u64,

@@ -608,7 +608,7 @@ pub fn apply(d: &Dispersion, values: &[f64], s: &mut Scenario) -> Result<(), Str
             let q = adcs_attitude::from_thesis(sc.initial_attitude_q_bi)
                 .map_err(|e| format!("{label}: {e}"))?;
             let dtheta = Vector3::new(values[0], values[1], values[2]).map(f64::to_radians);
-            // Thesis q_new = δq ⊗ q is nalgebra's q * δq (NOTES §2).
+            // Thesis q_new = δq ⊗ q is nalgebra's q * δq (docs/design-notes.md §2).
             let q_new = q * UnitQuaternion::from_scaled_axis(dtheta);
             sc.initial_attitude_q_bi = adcs_attitude::to_thesis(&q_new);
         }

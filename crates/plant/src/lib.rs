@@ -6,7 +6,7 @@
 //! aerodynamics, optionally solar radiation pressure), the rigid body with every rotor
 //! (thesis eq. 15–21) and each rotor's motor driver (eq. 93–97), and the sensors that turn truth
 //! into measurements (chapter 7). A rotor belongs to the plant whether or not a wheel node is
-//! alive to command it: an uncommanded rotor is unpowered and spins down by friction (NOTES §4).
+//! alive to command it: an uncommanded rotor is unpowered and spins down by friction (docs/design-notes.md §4).
 //!
 //! # One step
 //! [`Plant::sense`] samples the truth at step `k` and returns the measurements of step `k`

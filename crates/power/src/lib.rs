@@ -15,7 +15,7 @@
 //! - **Loads** are plain numbers the caller sums over the powered devices in a fixed order.
 //!
 //! The thesis (§11, fig. 74–79) uses only the battery level and two thresholds, 0.1 and 0.2;
-//! it gives no capacity, no array and no loads (NOTES §3): the scenario chooses them and says why.
+//! it gives no capacity, no array and no loads (docs/design-notes.md §3): the scenario chooses them and says why.
 //!
 //! # Assumptions and limitations
 //! - No charge/discharge efficiency, no voltage or temperature model, no cell degradation.

@@ -105,7 +105,7 @@ pub fn mtq_config(scenario: &Scenario) -> MtqConfig {
     }
 }
 
-/// The wheel node's configuration of one wheel: its own axis and limits only (NOTES §4).
+/// The wheel node's configuration of one wheel: its own axis and limits only (docs/design-notes.md §4).
 pub fn wheel_config(spec: &WheelSpec, scenario: &Scenario) -> WheelConfig {
     let hw = Scenario::wheel_hardware(spec);
     WheelConfig {

@@ -25,7 +25,7 @@
 //! # Conventions
 //! A Foxglove transform gives the child frame's pose in its parent: its rotation turns child
 //! coordinates into parent ones. The thesis' `A(q̄_BI)` turns inertial into body coordinates, so
-//! the `body` rotation in `gci` is the nalgebra quaternion of `q̄_BI` itself (NOTES §2), and in
+//! the `body` rotation in `gci` is the nalgebra quaternion of `q̄_BI` itself (docs/design-notes.md §2), and in
 //! `lvlh` it is `A_LI · A(q̄_BI)ᵀ`.
 //!
 //! # Limitations
@@ -566,7 +566,7 @@ pub fn sar_target(
     q_bi: &UnitQuaternion<f64>,
     unix_ns: u64,
 ) -> bool {
-    // The nalgebra quaternion of q̄_BI turns body coordinates into inertial ones (NOTES §2).
+    // The nalgebra quaternion of q̄_BI turns body coordinates into inertial ones (docs/design-notes.md §2).
     let boresight = q_bi * Vector3::z();
     let Some(p) = ray_sphere(r_gci_m, &boresight, R_EARTH_MEAN_M) else {
         return false;

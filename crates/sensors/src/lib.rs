@@ -12,7 +12,7 @@
 //! | [`sun_sensor`] | six-face coarse sun sensor, Earth albedo sources and on-board compensation | §6.6, §7.2, eq. 79–82, fig. 31 |
 //! | [`magnetometer`] | ST IIS2MDC (inner), Bosch BMM150 (outer) | §7.3, table 5 |
 //! | [`star_tracker`] | KU Leuven CubeSat star tracker | §7.4, table 6, eq. 90–91 |
-//! | [`noise`] | reproducible noise streams, Gauss–Markov processes | NOTES §4 (determinism) |
+//! | [`noise`] | reproducible noise streams, Gauss–Markov processes | docs/design-notes.md §4 (determinism) |
 //!
 //! Every random number comes from a [`noise::NoiseStream`] seeded from the pair
 //! (scenario seed, device id), so adding or removing a device never changes the samples of
