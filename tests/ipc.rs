@@ -756,8 +756,11 @@ fn sigint_stops_both_transports_cleanly_with_the_recording_finalised() {
             "--speed",
             INTERRUPT_SPEED,
         ])
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
+        // Not pipes: nobody reads them until the run has stopped, and the nodes share the
+        // launcher's stderr; iceoryx2's multi-kilobyte warnings (dead nodes of other tests'
+        // runs) could fill a pipe and block the run on a write: the old flake of this test.
+        .stdout(Stdio::null())
+        .stderr(std::fs::File::create(dir.join(format!("{transport}.stderr"))).unwrap())
         .spawn()
         .unwrap();
         let pid = child.id();
@@ -773,13 +776,11 @@ fn sigint_stops_both_transports_cleanly_with_the_recording_finalised() {
                 .success()
         );
         let status = wait_with_limit(&mut child, STOP_LIMIT);
-        let output = child.wait_with_output().unwrap();
-        let what = describe(&["run", transport, "then SIGINT"], &output);
+        let stderr =
+            std::fs::read_to_string(dir.join(format!("{transport}.stderr"))).unwrap_or_default();
+        let what = format!("run {transport} then SIGINT: {status}\n--- stderr\n{stderr}");
         assert!(!status.success(), "an interrupted run must fail: {what}");
-        assert!(
-            String::from_utf8_lossy(&output.stderr).contains("stopped before the end (Ctrl-C)"),
-            "{what}"
-        );
+        assert!(stderr.contains("stopped before the end (Ctrl-C)"), "{what}");
         // Nothing is lost: the summary says how far it got, and the recording is complete up to
         // there (every step of the truth channel, in order, readable to the end).
         let s = summary(&out);

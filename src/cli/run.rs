@@ -778,8 +778,14 @@ mod ipc {
         /// but `kill -INT <launcher>` from a script or a scheduler reaches only the launcher.
         /// Each node then leaves its loop cleanly; the recorder finalises the recording.
         fn terminate(&mut self) {
+            self.terminate_all_but("");
+        }
+
+        /// [`Self::terminate`] for every child but the one labelled `spared`.
+        fn terminate_all_but(&mut self, spared: &str) {
             for n in &mut self.nodes {
                 if n.status.is_none()
+                    && n.label != spared
                     && let Ok(pid) = libc::pid_t::try_from(n.child.id())
                 {
                     // SAFETY: `kill` has no memory effects; `pid` is our own unreaped child (it
@@ -1036,9 +1042,11 @@ mod ipc {
         } else if error.is_some() {
             children.blame_stopped(l.watchdog);
             // The others may be in a start-up barrier that counts the dead node's ports and
-            // would wait for it past the grace period: stop them (each leaves its wait, the
-            // recorder finalises the file up to the failure). Their exit 130 is no failure.
-            children.terminate();
+            // would wait for it past the grace period: stop them (each leaves its wait; their
+            // exit 130 is no failure). Not the recorder: it must not take the stop for an
+            // orderly one; it sees its publishers go, records no false "stopped" and finalises
+            // the file up to the failure (`finish` stops it too if it lingers).
+            children.terminate_all_but(common::RECORDER);
         }
         // Stopped on request: the nodes finish their step and the recorder its file. Failed:
         // the others are stuck waiting for the dead one, so do not wait long.
