@@ -43,50 +43,9 @@ use serde::Deserialize;
 use crate::error::{FswError, check_non_negative, check_positive};
 use crate::{finite, vec3};
 
-/// [`ModeState::flags`]: the magnetorquers shall detumble.
-pub const FLAG_DETUMBLING: u32 = 1 << 0;
-/// [`ModeState::flags`]: the wheels shall regulate the attitude.
-pub const FLAG_REGULATION: u32 = 1 << 1;
-/// [`ModeState::flags`]: the magnetorquers may desaturate the wheels.
-pub const FLAG_DESATURATION: u32 = 1 << 2;
-/// `solar_panels_flag`: deploy the solar panels.
-pub const FLAG_SOLAR_PANELS: u32 = 1 << 3;
-/// `outer_mag_deploy_flag`: deploy the outer magnetometer.
-pub const FLAG_OUTER_MAG_DEPLOY: u32 = 1 << 4;
-/// `dynamic_control_flag`: dynamic gains (ωn 0.1 rad/s, ζ 1.5) instead of cruise (0.01, 3).
-pub const FLAG_DYNAMIC_CONTROL: u32 = 1 << 5;
-/// `sun_sensor_flag`.
-pub const FLAG_SUN_SENSOR: u32 = 1 << 6;
-/// `star_tracker_flag`.
-pub const FLAG_STAR_TRACKER: u32 = 1 << 7;
-/// `coarse_gyro_flag`.
-pub const FLAG_COARSE_GYRO: u32 = 1 << 8;
-/// `precise_gyro_flag`.
-pub const FLAG_PRECISE_GYRO: u32 = 1 << 9;
-/// `inner_magnetometer_flag` (table 9 prints `inner_magnetorquer_flag`).
-pub const FLAG_INNER_MAG: u32 = 1 << 10;
-/// `outer_magnetometer_flag`.
-pub const FLAG_OUTER_MAG: u32 = 1 << 11;
-/// The magnetorquers are powered (machine f in its loop state).
-pub const FLAG_MAGNETORQUERS: u32 = 1 << 12;
-/// The reaction wheels are powered (cleared in low power).
-pub const FLAG_WHEELS: u32 = 1 << 13;
-/// `sar_ready_flag`.
-pub const FLAG_SAR_READY: u32 = 1 << 14;
-/// `ready_flag`.
-pub const FLAG_READY: u32 = 1 << 15;
-/// `mission_mode`.
-pub const FLAG_MISSION_MODE: u32 = 1 << 16;
-/// `sar_status` (the OBC's input, echoed for the record).
-pub const FLAG_SAR_STATUS: u32 = 1 << 17;
-/// `eclipse_status` (on-board, echoed for the record).
-pub const FLAG_ECLIPSE: u32 = 1 << 18;
-/// `pre_eclipse_status` (on-board, echoed for the record).
-pub const FLAG_PRE_ECLIPSE: u32 = 1 << 19;
-/// Survival: the ADCS is in a "no power" state (machine a in
-/// [`machines::SURVIVAL_STATES`]) and asks the platform to shed to its survival load
-/// (`[power] loads.survival_base_w`).
-pub const FLAG_SURVIVAL: u32 = 1 << 20;
+// The meaning of `ModeState::flags` sits beside the message (`adcs_messages::mode_flags`);
+// re-exported here, where the mode manager sets them.
+pub use adcs_messages::mode_flags::*;
 
 pub mod machines;
 

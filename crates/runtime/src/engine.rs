@@ -4,6 +4,9 @@
 //!
 //! # Causal order of step `k` (bus step `dt`, time `t_k = k·dt`)
 //!
+//! The order of steps 2–6 is the node contract's ([`adcs_messages::contract::causal_order`]:
+//! a topological order of what each node reads from the others in the same step).
+//!
 //! 1. Timeline events due at `k` take effect (the first step boundary at or after their time):
 //!    membership changes, failures, power, deployment, new targets. They are recorded with `k`.
 //! 2. plant publishes `SensorFrame(k)`, `WheelTelemetry_l(k)` for every rotor, `Truth(k)`.
@@ -22,14 +25,19 @@
 //! Inputs are matched by step number; nothing reads "the latest sample". Sums over wheels run
 //! in id order. Randomness lives only in the plant, seeded from (scenario seed, device id).
 
-use crate::roles::{AdsRole, ModesRole, MtqRole, PlantRole, WheelRole};
+use crate::roles::{AdsRole, ModesRole, MtqRole, PlantEvents, PlantRole, WheelRole};
 use crate::scenario::Scenario;
+use adcs_messages::contract::{self, NodeKind};
 use adcs_messages::{
     AttitudeBus, DipoleCommand, Membership, ModeState, SensorFrame, Truth, WheelCommand,
     WheelStatus, WheelTelemetry,
 };
 use adcs_plant::{Device, Plant};
 use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The order in which the nodes compute a step, from the node contract (computed once).
+static CAUSAL_ORDER: std::sync::LazyLock<Vec<NodeKind>> =
+    std::sync::LazyLock::new(contract::causal_order);
 
 /// Why a run stopped early.
 #[derive(Debug, thiserror::Error)]
@@ -138,39 +146,99 @@ impl Engine {
         self.plant.plant()
     }
 
-    /// Runs one step `k` (see the causal order in the module documentation).
+    /// Runs one step `k` (see the causal order in the module documentation): each node computes
+    /// in the order of the node contract ([`contract::causal_order`]), from what the nodes
+    /// before it published this step and what was kept from the last.
     ///
     /// # Errors
     /// A model or node that refuses its state, or the observer's failure.
     pub fn step(&mut self, observer: &mut dyn Observer) -> Result<(), RunError> {
         let k = self.plant.step_number();
-        let events = self.plant.apply_events()?;
-        self.wheels.retain(|w| !events.left.contains(&w.id()));
-        for spec in &events.joined {
-            self.start_wheel_node(spec)?;
+        let mut sensed = None;
+        let mut events = PlantEvents::default();
+        let mut attitude = None;
+        let mut modes = None;
+        let mut dipole = None;
+        let missing = |what: &str, kind: NodeKind| {
+            RunError::Step(format!(
+                "step {k}: {kind:?} needs {what}, which the node contract orders after it"
+            ))
+        };
+        for &kind in CAUSAL_ORDER.iter() {
+            match kind {
+                NodeKind::Plant => {
+                    events = self.plant.apply_events()?;
+                    self.wheels.retain(|w| !events.left.contains(&w.id()));
+                    for spec in &events.joined {
+                        self.start_wheel_node(spec)?;
+                    }
+                    sensed = Some(self.plant.sense()?);
+                }
+                NodeKind::Ads => {
+                    let (sensors, _, truth) = sensed
+                        .as_ref()
+                        .ok_or_else(|| missing("SensorFrame", kind))?;
+                    attitude = Some(self.ads.step(
+                        k,
+                        sensors,
+                        Some(truth),
+                        self.last_modes.as_ref(),
+                        self.last_dipole.as_ref(),
+                    )?);
+                }
+                NodeKind::Modes => {
+                    let (sensors, _, _) = sensed
+                        .as_ref()
+                        .ok_or_else(|| missing("SensorFrame", kind))?;
+                    let attitude = attitude
+                        .as_ref()
+                        .ok_or_else(|| missing("AttitudeBus", kind))?;
+                    modes = Some(self.modes.step(k, sensors, attitude));
+                }
+                NodeKind::Wheel => {
+                    let (_, telemetry, _) = sensed
+                        .as_ref()
+                        .ok_or_else(|| missing("WheelTelemetry", kind))?;
+                    let attitude = attitude
+                        .as_ref()
+                        .ok_or_else(|| missing("AttitudeBus", kind))?;
+                    let modes = modes.as_ref().ok_or_else(|| missing("ModeState", kind))?;
+                    self.commands.clear();
+                    self.status.clear();
+                    self.registry.clear();
+                    self.registry
+                        .extend(self.last_status.iter().map(|s| (s.wheel_id, s.axis_b)));
+                    for wheel in &mut self.wheels {
+                        let own = telemetry.iter().find(|t| t.wheel_id == wheel.id());
+                        let (command, report) =
+                            wheel.step_with_registry(k, attitude, own, modes, Some(&self.registry));
+                        self.commands.push(command);
+                        self.status.push(report);
+                    }
+                }
+                NodeKind::Mtq => {
+                    let (sensors, _, _) = sensed
+                        .as_ref()
+                        .ok_or_else(|| missing("SensorFrame", kind))?;
+                    let attitude = attitude
+                        .as_ref()
+                        .ok_or_else(|| missing("AttitudeBus", kind))?;
+                    let modes = modes.as_ref().ok_or_else(|| missing("ModeState", kind))?;
+                    dipole = Some(self.mtq.step(k, sensors, attitude, &self.status, modes));
+                }
+                // They compute nothing (observers).
+                NodeKind::Recorder | NodeKind::Launcher => {}
+            }
         }
-        let (sensors, telemetry, truth) = self.plant.sense()?;
-        let attitude = self.ads.step(
-            k,
-            &sensors,
-            Some(&truth),
-            self.last_modes.as_ref(),
-            self.last_dipole.as_ref(),
-        )?;
-        let modes = self.modes.step(k, &sensors, &attitude);
-        self.commands.clear();
-        self.status.clear();
-        self.registry.clear();
-        self.registry
-            .extend(self.last_status.iter().map(|s| (s.wheel_id, s.axis_b)));
-        for wheel in &mut self.wheels {
-            let own = telemetry.iter().find(|t| t.wheel_id == wheel.id());
-            let (command, report) =
-                wheel.step_with_registry(k, &attitude, own, &modes, Some(&self.registry));
-            self.commands.push(command);
-            self.status.push(report);
-        }
-        let dipole = self.mtq.step(k, &sensors, &attitude, &self.status, &modes);
+        let (Some((sensors, telemetry, truth)), Some(attitude), Some(modes), Some(dipole)) =
+            (sensed, attitude, modes, dipole)
+        else {
+            return Err(RunError::Step(format!(
+                "step {k}: the node contract's causal order left an output uncomputed"
+            )));
+        };
+        // The plant reads this step's commands to integrate to k + 1 (its inputs of
+        // `Lag::Previous` for the next step).
         self.plant.apply_modes(&modes)?;
         self.plant.advance(&self.commands, &dipole)?;
         observer

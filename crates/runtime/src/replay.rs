@@ -44,6 +44,7 @@
 
 use crate::roles::{self, AdsRole, ModesRole, MtqRole, WheelRole};
 use crate::scenario::Scenario;
+use adcs_messages::contract::{self, Lag, NodeKind};
 use adcs_messages::{
     AttitudeBus, BusMessage, CdrMessage, DipoleCommand, Membership, MembershipChange, ModeState,
     SensorFrame, Truth, WheelAnnounce, WheelCommand, WheelStatus, WheelTelemetry,
@@ -694,10 +695,28 @@ impl<'s> Replayer<'s> {
         let k = self.next;
         let w = &self.window;
         let err = |e: crate::RunError| e.to_string();
-        let all = |topics: &[&str]| topics.iter().all(|t| w.has(t, k));
+        let deployment = self.scenario.deployment();
+        // Whether the recording holds every input of step `k` the node contract lists for
+        // `kind` (of step k or k−1), and its outputs, but for the per-wheel channels (checked
+        // by the wheel's own arm).
+        let complete = |kind: NodeKind| {
+            let spec = contract::spec(kind);
+            let inputs = spec.recorded_inputs(&deployment).filter_map(|i| {
+                let topic = contract::recorded_topic(i.service)?;
+                match i.lag {
+                    Lag::Same => Some((topic, k)),
+                    Lag::Previous => k.checked_sub(1).map(|p| (topic, p)),
+                }
+            });
+            let outputs = spec
+                .outputs
+                .iter()
+                .filter_map(|s| contract::recorded_topic(*s).map(|t| (t, k)));
+            inputs.chain(outputs).all(|(t, step)| w.has(t, step))
+        };
         let stop = match &mut self.node {
             NodeState::Ads(ads) => {
-                if all(&["/sensors", "/truth", "/attitude", "/modes", "/dipole"]) {
+                if complete(NodeKind::Ads) {
                     let sensors: SensorFrame = w.get("/sensors", k)?.unwrap_or_default();
                     let truth: Option<Truth> = w.get("/truth", k)?;
                     let (last_modes, last_dipole): (Option<ModeState>, Option<DipoleCommand>) =
@@ -725,7 +744,7 @@ impl<'s> Replayer<'s> {
                 }
             }
             NodeState::Modes(modes) => {
-                if all(&["/sensors", "/attitude", "/modes"]) {
+                if complete(NodeKind::Modes) {
                     let sensors: SensorFrame = w.get("/sensors", k)?.unwrap_or_default();
                     let attitude: AttitudeBus = w.get("/attitude", k)?.unwrap_or_default();
                     let out = modes.step(k, &sensors, &attitude);
@@ -736,7 +755,7 @@ impl<'s> Replayer<'s> {
                 }
             }
             NodeState::Mtq(mtq) => {
-                if all(&["/sensors", "/attitude", "/modes", "/dipole"]) {
+                if complete(NodeKind::Mtq) {
                     let sensors: SensorFrame = w.get("/sensors", k)?.unwrap_or_default();
                     let attitude: AttitudeBus = w.get("/attitude", k)?.unwrap_or_default();
                     let modes: ModeState = w.get("/modes", k)?.unwrap_or_default();
@@ -760,7 +779,7 @@ impl<'s> Replayer<'s> {
                     (Some(id), _)
                         if present(&command_topic)
                             && present(&status_topic)
-                            && all(&["/attitude", "/modes"]) =>
+                            && complete(NodeKind::Wheel) =>
                     {
                         let command_topic = format!("/wheel/{id}/command");
                         let status_topic = format!("/wheel/{id}/status");

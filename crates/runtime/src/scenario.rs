@@ -784,6 +784,21 @@ impl Scenario {
             .map_err(|e| bad("scenario", e))
     }
 
+    /// What the run puts on the bus at step 0, in the terms of the node contract
+    /// ([`adcs_messages::contract`]): wheel nodes and the options that change what nodes read.
+    pub fn deployment(&self) -> adcs_messages::contract::Deployment {
+        let wheels = &self.devices.wheels;
+        adcs_messages::contract::Deployment {
+            wheels: wheels.len(),
+            registry_wheels: wheels
+                .iter()
+                .filter(|w| w.distribution == adcs_fsw::wheel::DistributionLaw::Registry)
+                .count(),
+            perfect_navigation: self.control.navigation == Navigation::Perfect,
+            mode_manager: self.modes.is_some(),
+        }
+    }
+
     /// Number of bus steps.
     pub fn steps(&self) -> u64 {
         (self.simulation.duration_s / self.simulation.dt_s).floor() as u64

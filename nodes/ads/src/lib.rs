@@ -4,6 +4,7 @@
 //! `DipoleCommand(k−1)`; output `AttitudeBus(k)`.
 
 use adcs_bus::BusNode;
+use adcs_messages::contract::NodeKind;
 use adcs_messages::{AttitudeBus, DipoleCommand, ModeState, SensorFrame, Service, Truth};
 use adcs_node_common::{self as common, ADS, NodeArgs, NodeError, barrier};
 use adcs_runtime::roles::AdsRole;
@@ -39,11 +40,16 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     // One wake-up per step: the sensor frame is the plant's last message of a step, and the
     // previous step's modes and dipole came before the plant could start it, so the other
     // inputs are read from polled subscribers (see adcs_node_common, "Wake-ups").
-    let mut sensors = node.subscriber::<SensorFrame>(Service::Sensors, None)?;
-    let mut modes = node.polled_subscriber::<ModeState>(Service::Modes, None)?;
-    let mut dipole = node.polled_subscriber::<DipoleCommand>(Service::Dipole, None)?;
+    let mut sensors = common::input::<SensorFrame>(&node, NodeKind::Ads, Service::Sensors, None)?;
+    let mut modes = common::input::<ModeState>(&node, NodeKind::Ads, Service::Modes, None)?;
+    let mut dipole = common::input::<DipoleCommand>(&node, NodeKind::Ads, Service::Dipole, None)?;
     let mut truth = if role.needs_truth() {
-        Some(node.polled_subscriber::<Truth>(Service::Truth, None)?)
+        Some(common::input::<Truth>(
+            &node,
+            NodeKind::Ads,
+            Service::Truth,
+            None,
+        )?)
     } else {
         None
     };

@@ -4,16 +4,20 @@
 //!
 //! # Lockstep over iceoryx2
 //! Every process runs the role of `adcs_runtime::roles` that the in-process engine calls, in the
-//! engine's causal order (see `adcs_runtime::engine`), with each input matched by step number:
+//! engine's causal order (see `adcs_runtime::engine`), with each input matched by step number.
+//! What each process reads (and at which step), which input wakes it and what it publishes is
+//! the node contract, `adcs_messages::contract::NODES`: a process opens its inputs with
+//! [`input`] (woken or polled as declared; an undeclared input is refused) and its publishers
+//! wait for the subscribers the contract counts ([`expected_subscribers`]). In short:
 //!
-//! | process | waits for (step k); **woken by** | publishes, in this order |
+//! | process | woken by (step k) | publishes, in this order |
 //! |---|---|---|
-//! | plant | **`DipoleCommand(k)`**, `WheelCommand_l(k)` of every wheel node on the bus, `ModeState(k)` (`[modes]`) | `Membership(k)` list + marker, `WheelTelemetry_l(k)`, `Truth(k)`, `SensorFrame(k)` |
-//! | ads | **`SensorFrame(k)`**, `Truth(k)` (perfect navigation), `ModeState(k−1)`, `DipoleCommand(k−1)` | `AttitudeBus(k)` |
-//! | modes | **`AttitudeBus(k)`**, `SensorFrame(k)` | `ModeState(k)` |
-//! | wheel l | **`ModeState(k)`**, `Membership(k)` list, `AttitudeBus(k)`, `WheelTelemetry_l(k)`, `WheelStatus(k−1)` (`registry` law) | `WheelCommand_l(k)`, `WheelStatus(k)` |
-//! | mtq | **`ModeState(k)`**, `Membership(k)` list, `SensorFrame(k)`, `AttitudeBus(k)`, **`WheelStatus(k)`** of every wheel node | `DipoleCommand(k)` |
-//! | recorder | **`Membership(k)`**, **`DipoleCommand(k)`**, then everything | `run.mcap`, the exact metrics file |
+//! | plant | `DipoleCommand(k−1)` | `Membership(k)` list + marker, `WheelTelemetry_l(k)`, `Truth(k)`, `SensorFrame(k)` |
+//! | ads | `SensorFrame(k)` | `AttitudeBus(k)` |
+//! | modes | `AttitudeBus(k)` | `ModeState(k)` |
+//! | wheel l | `ModeState(k)` | `WheelCommand_l(k)`, `WheelStatus(k)` |
+//! | mtq | `ModeState(k)`, then every `WheelStatus(k)` | `DipoleCommand(k)` |
+//! | recorder | `Membership(k)`, `DipoleCommand(k)` | `run.mcap`, the exact metrics file |
 //!
 //! # Wake-ups
 //! A process is woken (iceoryx2 listener) only by the inputs in bold: its causally last input
@@ -55,9 +59,9 @@
 //! subscriber left ([`wait_unsubscribed`]).
 
 use adcs_bus::{BusError, BusNode, Publisher, RunConfig, Subscriber, WaitPolicy, ZeroCopySend};
+use adcs_messages::contract::{self, NodeKind};
 use adcs_messages::{BusMessage, Membership, Service, WheelStatus};
 use adcs_runtime::Scenario;
-use adcs_runtime::scenario::Navigation;
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -178,6 +182,9 @@ pub enum NodeError {
     /// Writing a result failed.
     #[error("{0}")]
     Output(String),
+    /// A node used the bus against its declared contract (a programming error).
+    #[error("node contract: {0}")]
+    Contract(String),
 }
 
 /// The run namespace and the scenario of a node; sets the floating-point mode of the process
@@ -221,29 +228,35 @@ pub fn initial_wheels(scenario: &Scenario) -> usize {
     scenario.devices.wheels.len()
 }
 
-/// Subscribers a publisher of `service` waits for before its first sample (the launcher is one
-/// of them for `Membership`; every per-wheel service also has the recorder).
+/// Subscribers a publisher of `service` waits for before its first sample: the readers the node
+/// contract declares ([`adcs_messages::contract::startup_subscribers`]; the launcher is one of
+/// them for `Membership`; every per-wheel service also has the recorder).
 pub fn expected_subscribers(service: Service, scenario: &Scenario) -> usize {
-    let perfect = scenario.control.navigation == Navigation::Perfect;
-    match service {
-        // ads, modes, mtq, recorder
-        Service::Sensors => 4,
-        // recorder (+ ads with perfect navigation)
-        Service::Truth => 1 + usize::from(perfect),
-        // recorder, mtq, launcher
-        Service::Membership => 3,
-        // the wheel's node, recorder
-        Service::WheelTelemetry => 2,
-        // plant, recorder
-        Service::WheelCommand => 2,
-        // mtq, recorder
-        Service::WheelStatus => 2,
-        // (modes | ads), mtq, recorder, every wheel
-        Service::Attitude | Service::Modes => 3 + initial_wheels(scenario),
-        // plant, ads, recorder
-        Service::Dipole => 3,
-        Service::WheelAnnounce => 0,
-    }
+    contract::startup_subscribers(service, &scenario.deployment())
+}
+
+/// The subscriber of input `service` of a node of `kind`: woken or polled as the node contract
+/// says ([`adcs_messages::contract::Input::wakes`]).
+///
+/// # Errors
+/// The contract does not list this input for `kind` (a node reading what it has not declared),
+/// or the bus refuses the port.
+pub fn input<T: BusMessage + ZeroCopySend>(
+    node: &BusNode,
+    kind: NodeKind,
+    service: Service,
+    wheel_id: Option<u32>,
+) -> Result<Subscriber<'_, T>, NodeError> {
+    let Some(declared) = contract::spec(kind).input(service) else {
+        return Err(NodeError::Contract(format!(
+            "{kind:?} reads {service:?}, which its node contract does not declare"
+        )));
+    };
+    Ok(if declared.wakes {
+        node.subscriber::<T>(service, wheel_id)?
+    } else {
+        node.polled_subscriber::<T>(service, wheel_id)?
+    })
 }
 
 /// [`Publisher::wait_for_subscribers`] with the count of [`expected_subscribers`].
@@ -498,6 +511,7 @@ pub fn wait_unsubscribed<T: BusMessage + ZeroCopySend>(
 mod tests {
     use super::*;
     use adcs_runtime::ROLL30_SCENARIO;
+    use adcs_runtime::scenario::Navigation;
 
     #[test]
     fn every_published_service_expects_its_consumers() {

@@ -3,6 +3,7 @@
 //! `SensorFrame(k)`; output `ModeState(k)`.
 
 use adcs_bus::BusNode;
+use adcs_messages::contract::NodeKind;
 use adcs_messages::{AttitudeBus, ModeState, SensorFrame, Service};
 use adcs_node_common::{self as common, MODES, NodeArgs, NodeError, barrier};
 use adcs_runtime::roles::ModesRole;
@@ -36,8 +37,9 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     let mut role = ModesRole::for_scenario(&scenario)?;
     let node = BusNode::new(&run, MODES)?;
     // One wake-up per step: the attitude follows the sensor frame (see adcs_node_common).
-    let mut attitude = node.subscriber::<AttitudeBus>(Service::Attitude, None)?;
-    let mut sensors = node.polled_subscriber::<SensorFrame>(Service::Sensors, None)?;
+    let mut attitude =
+        common::input::<AttitudeBus>(&node, NodeKind::Modes, Service::Attitude, None)?;
+    let mut sensors = common::input::<SensorFrame>(&node, NodeKind::Modes, Service::Sensors, None)?;
     let modes = node.publisher::<ModeState>(Service::Modes, None)?;
     barrier(&modes, Service::Modes, &scenario)?;
     for k in 0..scenario.steps() {

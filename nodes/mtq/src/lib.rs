@@ -6,6 +6,7 @@
 //! for (see "Dead wheels" in `adcs_node_common`).
 
 use adcs_bus::BusNode;
+use adcs_messages::contract::NodeKind;
 use adcs_messages::{
     AttitudeBus, DipoleCommand, Membership, MembershipChange, ModeState, SensorFrame, Service,
     WheelStatus,
@@ -60,11 +61,13 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     let node = BusNode::new(&run, MTQ)?;
     // Woken by ModeState and the wheels' status only: the membership list, the sensor frame and
     // the attitude of a step come before its ModeState (see adcs_node_common, "Wake-ups").
-    let mut membership = node.polled_subscriber::<Membership>(Service::Membership, None)?;
-    let mut sensors = node.polled_subscriber::<SensorFrame>(Service::Sensors, None)?;
-    let mut attitude = node.polled_subscriber::<AttitudeBus>(Service::Attitude, None)?;
-    let mut modes = node.subscriber::<ModeState>(Service::Modes, None)?;
-    let mut status = node.subscriber::<WheelStatus>(Service::WheelStatus, None)?;
+    let mut membership =
+        common::input::<Membership>(&node, NodeKind::Mtq, Service::Membership, None)?;
+    let mut sensors = common::input::<SensorFrame>(&node, NodeKind::Mtq, Service::Sensors, None)?;
+    let mut attitude = common::input::<AttitudeBus>(&node, NodeKind::Mtq, Service::Attitude, None)?;
+    let mut modes = common::input::<ModeState>(&node, NodeKind::Mtq, Service::Modes, None)?;
+    let mut status =
+        common::input::<WheelStatus>(&node, NodeKind::Mtq, Service::WheelStatus, None)?;
     let dipole = node.publisher::<DipoleCommand>(Service::Dipole, None)?;
     barrier(&dipole, Service::Dipole, &scenario)?;
     let mut nodes: BTreeSet<u32> = scenario.devices.wheels.iter().map(|w| w.id).collect();

@@ -12,6 +12,7 @@
 //! them (the announcement subscriber stays empty).
 
 use adcs_bus::{BusNode, Publisher, Subscriber};
+use adcs_messages::contract::NodeKind;
 use adcs_messages::{
     AnnounceAction, DipoleCommand, Membership, ModeState, SensorFrame, Service, Truth,
     WheelAnnounce, WheelCommand, WheelTelemetry,
@@ -78,18 +79,27 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     let mut role = PlantRole::new(&scenario)?;
     let node = BusNode::new(&run, PLANT)?;
     // Subscribers first, then publishers, then the barriers (see adcs_node_common).
-    let mut dipole = node.subscriber::<DipoleCommand>(Service::Dipole, None)?;
+    let mut dipole = common::input::<DipoleCommand>(&node, NodeKind::Plant, Service::Dipole, None)?;
     // The full mode manager's device requests (thesis ch. 11); a run without `[modes]` does not
     // wait for them.
     let mut modes = if scenario.modes.is_some() {
-        Some(node.polled_subscriber::<ModeState>(Service::Modes, None)?)
+        Some(common::input::<ModeState>(
+            &node,
+            NodeKind::Plant,
+            Service::Modes,
+            None,
+        )?)
     } else {
         None
     };
-    let mut announce = node.polled_subscriber::<WheelAnnounce>(Service::WheelAnnounce, None)?;
+    let mut announce =
+        common::input::<WheelAnnounce>(&node, NodeKind::Plant, Service::WheelAnnounce, None)?;
     let mut commands: BTreeMap<u32, Subscriber<'_, WheelCommand>> = BTreeMap::new();
     for id in role.live_wheels() {
-        commands.insert(id, node.polled_subscriber(Service::WheelCommand, Some(id))?);
+        commands.insert(
+            id,
+            common::input(&node, NodeKind::Plant, Service::WheelCommand, Some(id))?,
+        );
     }
     let membership = node.publisher::<Membership>(Service::Membership, None)?;
     let sensors = node.publisher::<SensorFrame>(Service::Sensors, None)?;
@@ -138,7 +148,7 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
         for spec in &events.joined {
             commands.insert(
                 spec.id,
-                node.polled_subscriber(Service::WheelCommand, Some(spec.id))?,
+                common::input(&node, NodeKind::Plant, Service::WheelCommand, Some(spec.id))?,
             );
             telemetry.insert(
                 spec.id,

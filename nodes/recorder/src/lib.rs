@@ -17,6 +17,7 @@
 //! that cannot be opened or sent on is reported once and dropped; the recording goes on.
 
 use adcs_bus::{BusError, BusNode, Publisher, Subscriber, ZeroCopySend};
+use adcs_messages::contract::NodeKind;
 use adcs_messages::{
     AttitudeBus, BusMessage, DipoleCommand, Membership, MembershipChange, ModeState, SensorFrame,
     Service, Truth, WheelCommand, WheelStatus, WheelTelemetry,
@@ -129,24 +130,34 @@ fn record(
     // after every wheel's status, each wheel its status after its command; see
     // adcs_node_common, "Wake-ups"): every other message of the step is queued on a polled
     // subscriber by then.
-    let mut membership = node.subscriber::<Membership>(Service::Membership, None)?;
-    let mut sensors = node.polled_subscriber::<SensorFrame>(Service::Sensors, None)?;
-    let mut truth = node.polled_subscriber::<Truth>(Service::Truth, None)?;
-    let mut attitude = node.polled_subscriber::<AttitudeBus>(Service::Attitude, None)?;
-    let mut modes = node.polled_subscriber::<ModeState>(Service::Modes, None)?;
-    let mut status = node.polled_subscriber::<WheelStatus>(Service::WheelStatus, None)?;
-    let mut dipole = node.subscriber::<DipoleCommand>(Service::Dipole, None)?;
+    let mut membership =
+        common::input::<Membership>(&node, NodeKind::Recorder, Service::Membership, None)?;
+    let mut sensors =
+        common::input::<SensorFrame>(&node, NodeKind::Recorder, Service::Sensors, None)?;
+    let mut truth = common::input::<Truth>(&node, NodeKind::Recorder, Service::Truth, None)?;
+    let mut attitude =
+        common::input::<AttitudeBus>(&node, NodeKind::Recorder, Service::Attitude, None)?;
+    let mut modes = common::input::<ModeState>(&node, NodeKind::Recorder, Service::Modes, None)?;
+    let mut status =
+        common::input::<WheelStatus>(&node, NodeKind::Recorder, Service::WheelStatus, None)?;
+    let mut dipole =
+        common::input::<DipoleCommand>(&node, NodeKind::Recorder, Service::Dipole, None)?;
     // Rotors (telemetry) and wheel nodes (commands, statuses), ascending id.
     let mut telemetry: BTreeMap<u32, Subscriber<'_, WheelTelemetry>> = BTreeMap::new();
     let mut commands: BTreeMap<u32, Subscriber<'_, WheelCommand>> = BTreeMap::new();
     for w in &scenario.devices.wheels {
         telemetry.insert(
             w.id,
-            node.polled_subscriber(Service::WheelTelemetry, Some(w.id))?,
+            common::input(
+                &node,
+                NodeKind::Recorder,
+                Service::WheelTelemetry,
+                Some(w.id),
+            )?,
         );
         commands.insert(
             w.id,
-            node.polled_subscriber(Service::WheelCommand, Some(w.id))?,
+            common::input(&node, NodeKind::Recorder, Service::WheelCommand, Some(w.id))?,
         );
     }
     // Names of the wheel nodes, to tell a dead one (scenario wheels, then every joined one).
@@ -175,10 +186,20 @@ fn record(
                 Ok(MembershipChange::Joined) => {
                     let id = c.wheel_id;
                     if let std::collections::btree_map::Entry::Vacant(e) = telemetry.entry(id) {
-                        e.insert(node.polled_subscriber(Service::WheelTelemetry, Some(id))?);
+                        e.insert(common::input(
+                            &node,
+                            NodeKind::Recorder,
+                            Service::WheelTelemetry,
+                            Some(id),
+                        )?);
                     }
                     if let std::collections::btree_map::Entry::Vacant(e) = commands.entry(id) {
-                        e.insert(node.polled_subscriber(Service::WheelCommand, Some(id))?);
+                        e.insert(common::input(
+                            &node,
+                            NodeKind::Recorder,
+                            Service::WheelCommand,
+                            Some(id),
+                        )?);
                     }
                 }
                 Ok(MembershipChange::Left | MembershipChange::Lost) => {

@@ -41,6 +41,7 @@
 
 use adcs_bus::BusNode;
 use adcs_fsw::wheel::RegistryEntry;
+use adcs_messages::contract::NodeKind;
 use adcs_messages::{
     AnnounceAction, AttitudeBus, Membership, MembershipChange, ModeState, Service, WheelAnnounce,
     WheelCommand, WheelStatus, WheelTelemetry,
@@ -157,16 +158,23 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     // send theirs only after `AttitudeBus`, which waits for this node's attitude subscriber; the
     // plant waits for a joining node's telemetry subscriber).
     let mut statuses = if role.uses_registry() {
-        Some(node.polled_subscriber::<WheelStatus>(Service::WheelStatus, None)?)
+        Some(common::input::<WheelStatus>(
+            &node,
+            NodeKind::Wheel,
+            Service::WheelStatus,
+            None,
+        )?)
     } else {
         None
     };
     let mut registry = Registry::default();
-    let mut membership = node.polled_subscriber::<Membership>(Service::Membership, None)?;
-    let mut attitude = node.polled_subscriber::<AttitudeBus>(Service::Attitude, None)?;
-    let mut modes = node.subscriber::<ModeState>(Service::Modes, None)?;
+    let mut membership =
+        common::input::<Membership>(&node, NodeKind::Wheel, Service::Membership, None)?;
+    let mut attitude =
+        common::input::<AttitudeBus>(&node, NodeKind::Wheel, Service::Attitude, None)?;
+    let mut modes = common::input::<ModeState>(&node, NodeKind::Wheel, Service::Modes, None)?;
     let mut telemetry =
-        node.polled_subscriber::<WheelTelemetry>(Service::WheelTelemetry, Some(id))?;
+        common::input::<WheelTelemetry>(&node, NodeKind::Wheel, Service::WheelTelemetry, Some(id))?;
     let command = node.publisher::<WheelCommand>(Service::WheelCommand, Some(id))?;
     let status = node.publisher::<WheelStatus>(Service::WheelStatus, None)?;
     let (start_step, end_step) = match &live {
