@@ -333,18 +333,22 @@ fn registered_run(pid: u32) -> Option<String> {
 
 /// The steps of every message of `topic` in a recording, in order.
 fn recorded_steps(mcap_path: &Path, topic: &str) -> Vec<u64> {
-    let bytes = std::fs::read(mcap_path).unwrap();
-    mcap::MessageStream::new(&bytes)
-        .unwrap()
-        .map(|m| m.unwrap())
-        .filter(|m| m.channel.topic == topic)
-        .map(|m| {
-            let v = adcs_runtime::replay::message_value(&m.channel, &m.data)
-                .unwrap()
-                .unwrap();
-            v["step"].as_u64().unwrap()
-        })
+    messages_of(mcap_path, topic)
+        .iter()
+        .map(|v| v["step"].as_u64().unwrap())
         .collect()
+}
+
+/// Every message of `topic`, decoded, with the project's checked reader: a recording cut short
+/// (a recorder stopped the hard way on a loaded machine) is read up to its last whole chunk.
+fn messages_of(mcap_path: &Path, topic: &str) -> Vec<serde_json::Value> {
+    let mut out = Vec::new();
+    adcs_runtime::replay::for_each_message(mcap_path, &|t| t == topic, &mut |_, _, v| {
+        out.push(v);
+        Ok(())
+    })
+    .unwrap();
+    out
 }
 
 /// The values of field `field` of every message of `topic` in a recording, in order.
@@ -365,13 +369,9 @@ fn recorded_values(mcap_path: &Path, topic: &str, field: &str) -> Vec<f64> {
 
 /// Every `/nodes` record of a recording as `(step, node, event)`.
 fn node_events(mcap_path: &Path) -> Vec<(u64, String, String)> {
-    let bytes = std::fs::read(mcap_path).unwrap();
-    mcap::MessageStream::new(&bytes)
-        .unwrap()
-        .map(|m| m.unwrap())
-        .filter(|m| m.channel.topic == "/nodes")
-        .map(|m| {
-            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+    messages_of(mcap_path, "/nodes")
+        .iter()
+        .map(|v| {
             (
                 v["step"].as_u64().unwrap(),
                 v["node"].as_str().unwrap().to_string(),
@@ -443,7 +443,17 @@ fn wheels_hot_plug_leave_and_die_in_a_running_ipc_run() {
         );
         std::thread::sleep(Duration::from_millis(50));
     };
-    std::thread::sleep(Duration::from_millis(1000));
+    // Add once the run is going: the recorder has closed its first chunk (30 steps). A fixed
+    // wait would, on a loaded machine, add the wheel before step 0 (a join at 0 is valid but
+    // not what this test is about).
+    let mcap_path = out.join("run.mcap");
+    while !mcap_path.is_file() || recorded_steps(&mcap_path, "/sensors").is_empty() {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the run makes no progress"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
     let added = run(&[
         "wheel", "add", "--run", &run_id, "--axis", "0,0,1", "--name", "rw5",
     ]);
@@ -528,7 +538,7 @@ fn wheels_hot_plug_leave_and_die_in_a_running_ipc_run() {
     assert!(final_deg < HOTPLUG_FINAL_ERROR_DEG, "{final_deg}");
 
     // The recording shows each change at the step it took effect.
-    let mcap_path = out.join("run.mcap");
+    // (`mcap_path` is the recording, finished now.)
     assert_eq!(
         recorded_steps(&mcap_path, "/membership"),
         [joined, left, lost]

@@ -101,6 +101,9 @@ def _parse(argv):
     p.add_argument("--wheel", required=True)
     p.add_argument("--axis")
     p.add_argument("--id", type=int)
+    # The wheel node's configuration as JSON (what `adcs-wheel` reads instead of the scenario);
+    # this node derives its own from the scenario through the wheel-law library.
+    p.add_argument("--config")
     # The run's watchdog [s]: how long an input may be late before the node gives up.
     p.add_argument("--watchdog-s", type=float, default=STEP_TIMEOUT_S)
     return p.parse_args(argv)

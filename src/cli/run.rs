@@ -648,7 +648,11 @@ mod ipc {
 
     struct Children {
         dir: PathBuf,
-        common_args: Vec<String>,
+        /// Every node's arguments: the run id and the watchdog.
+        run_args: Vec<String>,
+        /// The scenario file and seed, for every node but the Rust wheels (they get their
+        /// configuration instead: `adcs-wheel --config`).
+        scenario_args: Vec<String>,
         /// The output directory's lock: kept open (not close-on-exec) in every child.
         lock_fd: std::os::fd::RawFd,
         nodes: Vec<Node>,
@@ -657,6 +661,9 @@ mod ipc {
         failures: Vec<(u8, String)>,
         /// Wheel nodes that died or failed while the run went on without them.
         wheel_losses: Vec<String>,
+        /// Indexes in `failures` of the wheels that exited before step 0 completed: named
+        /// first, unless a stopped node explains them (they timed out waiting for it).
+        early_wheel_failures: Vec<usize>,
         /// Step 0 has completed: every node has passed its start-up barriers. A wheel that
         /// dies before that fails the run (named first) instead of being lost: the others'
         /// barriers count its ports and would wait for it until the watchdog.
@@ -691,13 +698,55 @@ mod ipc {
             }
         }
 
+        /// Starts the process of wheel `config` (a hot-plugged one with `live` = its axis and
+        /// id, as text). `adcs-wheel` gets its configuration (JSON) and no scenario; a
+        /// `--wheel-exec` command gets the scenario, the wheel's name (and axis and id when
+        /// hot-plugged) and the configuration too.
+        fn spawn_wheel(
+            &mut self,
+            config: &adcs_runtime::roles::WheelNodeConfig,
+            live: Option<(&str, u32)>,
+        ) -> Result<(), String> {
+            let name = config.wheel.name.clone();
+            let mut extra = vec!["--wheel".to_string(), name.clone()];
+            let external = self.wheel_exec.contains_key(&name);
+            if external && let Some((axis, id)) = live {
+                extra.extend([
+                    "--axis".to_string(),
+                    axis.to_string(),
+                    "--id".to_string(),
+                    id.to_string(),
+                ]);
+            }
+            extra.extend(["--config".to_string(), config.to_json()]);
+            self.spawn_with(
+                "adcs-wheel",
+                &common::wheel_node_name(&name),
+                &extra,
+                external,
+            )
+        }
+
         fn spawn(&mut self, program: &str, label: &str, extra: &[String]) -> Result<(), String> {
+            self.spawn_with(program, label, extra, true)
+        }
+
+        fn spawn_with(
+            &mut self,
+            program: &str,
+            label: &str,
+            extra: &[String],
+            with_scenario: bool,
+        ) -> Result<(), String> {
             use std::os::unix::process::CommandExt;
             let launcher = std::process::id();
             let lock_fd = self.lock_fd;
             let (mut command, shown) = self.command_for(program, extra);
+            command.args(&self.run_args);
+            if with_scenario {
+                command.args(&self.scenario_args);
+            }
             command
-                .args(&self.common_args)
                 .args(extra)
                 .stdin(Stdio::null())
                 .stdout(Stdio::null())
@@ -756,6 +805,7 @@ mod ipc {
                             eprintln!("adcs: warning: {text}; the run continues without it");
                             self.wheel_losses.push(text);
                         } else if n.wheel && !terminated {
+                            self.early_wheel_failures.push(self.failures.len());
                             self.failures.push((
                                 0,
                                 format!(
@@ -800,6 +850,7 @@ mod ipc {
         /// Names every child that is stopped (alive but not scheduled) as the cause of a failure:
         /// the others failed waiting for it. Ranked before everything else.
         fn blame_stopped(&mut self, watchdog: Duration) {
+            let before = self.failures.len();
             for n in &self.nodes {
                 if n.status.is_none() && is_stopped(n.child.id()) {
                     self.failures.push((
@@ -812,6 +863,15 @@ mod ipc {
                             watchdog.as_secs_f64()
                         ),
                     ));
+                }
+            }
+            if self.failures.len() > before {
+                // A wheel that timed out in its first step while a peer was stopped is a
+                // consequence of the stop, not a wheel that cannot start.
+                for &i in &self.early_wheel_failures {
+                    if let Some(f) = self.failures.get_mut(i) {
+                        f.0 = 1;
+                    }
                 }
             }
         }
@@ -1000,29 +1060,31 @@ mod ipc {
         let mut membership = bus
             .subscriber::<Membership>(Service::Membership, None)
             .map_err(|e| Failure::Run(e.to_string()))?;
-        let mut common_args = vec![
+        let run_args = vec![
             "--run".to_string(),
             run.run_id.clone(),
+            "--watchdog-s".to_string(),
+            l.watchdog.as_secs_f64().to_string(),
+        ];
+        let mut scenario_args = vec![
             "--scenario".to_string(),
             scenario_path.display().to_string(),
         ];
         if let Some(seed) = l.seed {
-            common_args.extend(["--seed".to_string(), seed.to_string()]);
+            scenario_args.extend(["--seed".to_string(), seed.to_string()]);
         }
-        common_args.extend([
-            "--watchdog-s".to_string(),
-            l.watchdog.as_secs_f64().to_string(),
-        ]);
         let announce = bus
             .publisher::<WheelAnnounce>(Service::WheelAnnounce, None)
             .map_err(|e| Failure::Run(e.to_string()))?;
         let mut children = Children {
             dir: dir.to_path_buf(),
-            common_args,
+            run_args,
+            scenario_args,
             lock_fd: l.lock_fd,
             nodes: Vec::new(),
             failures: Vec::new(),
             wheel_losses: Vec::new(),
+            early_wheel_failures: Vec::new(),
             started: false,
             wheel_exec: l.wheel_exec.clone(),
         };
@@ -1151,6 +1213,7 @@ mod ipc {
         children: &mut Children,
         announce: &adcs_bus::Publisher<WheelAnnounce>,
         run_id: &str,
+        scenario: &adcs_runtime::Scenario,
     ) -> (bool, String) {
         let op = req["op"].as_str().unwrap_or("");
         match op {
@@ -1193,9 +1256,10 @@ mod ipc {
                         format!("wheel name {name} is already used in run {run_id} (id {other})"),
                     );
                 }
-                if let Err(e) = adcs_runtime::roles::live_wheel_spec(&name, id, axis) {
-                    return (false, e);
-                }
+                let spec = match adcs_runtime::roles::live_wheel_spec(&name, id, axis) {
+                    Ok(spec) => spec,
+                    Err(e) => return (false, e),
+                };
                 let axis_text = format!("{},{},{}", axis[0], axis[1], axis[2]);
                 if req["external"].as_bool() == Some(true) {
                     return register_external(wheels, id, &name, &axis_text, run_id);
@@ -1204,15 +1268,8 @@ mod ipc {
                     children.wheel_exec.insert(name.clone(), cmd.to_string());
                 }
                 let label = common::wheel_node_name(&name);
-                let extra = [
-                    "--wheel".to_string(),
-                    name.clone(),
-                    "--axis".to_string(),
-                    axis_text.clone(),
-                    "--id".to_string(),
-                    id.to_string(),
-                ];
-                if let Err(e) = children.spawn("adcs-wheel", &label, &extra) {
+                let config = adcs_runtime::roles::wheel_node_config(&spec, scenario, true);
+                if let Err(e) = children.spawn_wheel(&config, Some((&axis_text, id))) {
                     return (false, e);
                 }
                 wheels
@@ -1355,11 +1412,7 @@ mod ipc {
             pending_adds: Vec::new(),
         };
         for w in &s.devices.wheels {
-            children.spawn(
-                "adcs-wheel",
-                &common::wheel_node_name(&w.name),
-                &["--wheel".to_string(), w.name.clone()],
-            )?;
+            children.spawn_wheel(&adcs_runtime::roles::wheel_node_config(w, s, false), None)?;
             wheels
                 .by_id
                 .insert(w.id, (w.name.clone(), WheelState::OnBus));
@@ -1385,7 +1438,7 @@ mod ipc {
                     last_control = Instant::now();
                     for (path, req) in control.pending() {
                         let (ok, message) =
-                            handle_request(&req, &mut wheels, children, announce, run_id);
+                            handle_request(&req, &mut wheels, children, announce, run_id, s);
                         match wheels.pending_adds.last_mut() {
                             // Answered at join: taken out of the pending requests now, so the
                             // next poll does not handle it again (and refuse the name as used).
@@ -1420,10 +1473,9 @@ mod ipc {
                                                 m.wheel_id
                                             )
                                         })?;
-                                    children.spawn(
-                                        "adcs-wheel",
-                                        &common::wheel_node_name(&spec.name),
-                                        &["--wheel".to_string(), spec.name.clone()],
+                                    children.spawn_wheel(
+                                        &adcs_runtime::roles::wheel_node_config(spec, s, false),
+                                        None,
                                     )?;
                                 }
                                 Some(WheelState::Off) => {
@@ -1445,10 +1497,9 @@ mod ipc {
                                     }
                                     // That wait was the launcher's work, not a stall.
                                     last_tick = Instant::now();
-                                    children.spawn(
-                                        "adcs-wheel",
-                                        &label,
-                                        &["--wheel".to_string(), spec.name.clone()],
+                                    children.spawn_wheel(
+                                        &adcs_runtime::roles::wheel_node_config(spec, s, false),
+                                        None,
                                     )?;
                                 }
                                 Some(_) => {}
@@ -1864,8 +1915,8 @@ pub mod control {
                 exec,
                 external,
             } => {
-                let axis = adcs_node_wheel::parse_axis(axis)
-                    .map_err(|e| Failure::Input(format!("--axis {e}")))?;
+                let axis =
+                    super::parse_axis(axis).map_err(|e| Failure::Input(format!("--axis {e}")))?;
                 (
                     run,
                     serde_json::json!({
@@ -2081,5 +2132,32 @@ mod tests {
         assert_eq!(clock(0.0), "0:00:00");
         assert_eq!(clock(129_600.0), "36:00:00");
         assert_eq!(clock(3_661.4), "1:01:01");
+    }
+}
+
+/// Parses a wheel axis `X,Y,Z` (`adcs wheel add --axis`).
+///
+/// # Errors
+/// Not three comma-separated numbers.
+fn parse_axis(text: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    let bad = || format!("{text:?}: expected three numbers X,Y,Z");
+    if parts.len() != 3 {
+        return Err(bad());
+    }
+    let mut out = [0.0; 3];
+    for (o, p) in out.iter_mut().zip(&parts) {
+        *o = p.parse().map_err(|_| bad())?;
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod axis_tests {
+    #[test]
+    fn axes_parse() {
+        assert_eq!(super::parse_axis("0, 0,1").unwrap(), [0.0, 0.0, 1.0]);
+        assert!(super::parse_axis("0,1").is_err());
+        assert!(super::parse_axis("0,1,x").is_err());
     }
 }

@@ -2,8 +2,11 @@
 //! path in the scenario file, e.g. `wheel.axis_b`) and what was expected.
 
 use adcs_control::ControlError;
+#[cfg(feature = "full")]
 use adcs_environment::TimeError;
+#[cfg(feature = "full")]
 use adcs_estimation::MekfError;
+#[cfg(feature = "full")]
 use adcs_geomag::GeomagError;
 use adcs_messages::NameError;
 
@@ -44,6 +47,7 @@ pub enum FswError {
         /// The control crate's reason (it names the parameter).
         source: ControlError,
     },
+    #[cfg(feature = "full")]
     /// The attitude filter configuration was refused by `adcs-estimation`.
     #[error("{field}: {source}")]
     Estimation {
@@ -52,6 +56,7 @@ pub enum FswError {
         /// The estimation crate's reason.
         source: MekfError,
     },
+    #[cfg(feature = "full")]
     /// The on-board magnetic model cannot be built for the configured epoch.
     #[error("{field}: {source}")]
     MagneticModel {
@@ -60,6 +65,7 @@ pub enum FswError {
         /// The geomag crate's reason.
         source: GeomagError,
     },
+    #[cfg(feature = "full")]
     /// An epoch could not be parsed.
     #[error("{field}: {source}")]
     Time {

@@ -29,15 +29,22 @@
 //! Every configuration struct derives serde `Deserialize` with `deny_unknown_fields`, so a
 //! scenario TOML can embed it; defaults are the thesis' values where the thesis gives one.
 
+#[cfg(feature = "full")]
 pub mod ads;
 pub mod error;
+pub mod fp;
+#[cfg(feature = "full")]
 pub mod modes;
+#[cfg(feature = "full")]
 pub mod mtq;
 pub mod wheel;
 
+#[cfg(feature = "full")]
 pub use ads::{AdsConfig, AdsNode, AdsOutputs};
 pub use error::FswError;
+#[cfg(feature = "full")]
 pub use modes::{MainMode, ModesConfig, ModesNode};
+#[cfg(feature = "full")]
 pub use mtq::{MtqConfig, MtqNode, MtqOutputs};
 pub use wheel::{WheelConfig, WheelInputs, WheelNode, WheelOutputs};
 
@@ -65,6 +72,7 @@ pub(crate) fn finite(a: &[f64]) -> bool {
 }
 
 /// Smallest accepted norm of a configured direction (wheel axis) before normalisation.
+#[cfg_attr(not(feature = "full"), allow(dead_code))]
 pub(crate) const MIN_AXIS_NORM: f64 = 1e-9;
 
 /// A configured direction, normalised.
@@ -81,6 +89,7 @@ pub(crate) fn unit_axis(field: &'static str, a: &[f64; 3]) -> Result<Unit<Vector
 
 /// Checks that a matrix is a physical inertia: finite, symmetric (1e-9 relative) and positive
 /// definite (Cholesky succeeds).
+#[cfg_attr(not(feature = "full"), allow(dead_code))]
 pub(crate) fn check_inertia(field: &'static str, j: &Matrix3<f64>) -> Result<(), FswError> {
     let bad = FswError::InvalidVector {
         field,
@@ -97,11 +106,13 @@ pub(crate) fn check_inertia(field: &'static str, j: &Matrix3<f64>) -> Result<(),
 }
 
 /// A row-major bus inertia `[kg m²]` as a matrix.
+#[cfg_attr(not(feature = "full"), allow(dead_code))]
 pub(crate) fn inertia_from_bus(a: &[f64; 9]) -> Matrix3<f64> {
     Matrix3::from_row_slice(a)
 }
 
 /// A matrix as the row-major bus layout.
+#[cfg_attr(not(feature = "full"), allow(dead_code))]
 pub(crate) fn inertia_to_bus(j: &Matrix3<f64>) -> [f64; 9] {
     let mut out = [0.0; 9];
     for r in 0..3 {

@@ -34,7 +34,7 @@
 //!
 //! # Holding
 //! When regulation is off (`FLAG_REGULATION_ON` clear, or a valid [`ModeState`] without
-//! [`crate::modes::FLAG_REGULATION`]), or an input needed by the law is absent or invalid, the
+//! [`adcs_messages::mode_flags::FLAG_REGULATION`]), or an input needed by the law is absent or invalid, the
 //! node commands **0 N m with `VALID_TORQUE` set**: the motor stays powered and holds the rotor
 //! speed (the driver fights friction), so the wheel does not coast down between manoeuvres. A
 //! cleared `VALID_TORQUE` would mean "unpowered" and is never sent by a healthy node. When the
@@ -62,7 +62,7 @@ use adcs_messages::{
     WheelTelemetry, encode_name,
 };
 use nalgebra::{Unit, Vector3};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::{FswError, check_non_negative, check_positive};
 use crate::{arr3, finite, inertia_from_bus, unit_axis, vec3};
@@ -87,7 +87,7 @@ pub enum DistributionLaw {
 }
 
 /// Blind momentum management of eq. 179.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MomentumManagementConfig {
     /// Add the management torque to the control share.
@@ -121,7 +121,7 @@ impl Default for MomentumManagementConfig {
 }
 
 /// Configuration of one wheel node: what the wheel's own computer knows.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WheelConfig {
     /// Wheel identifier (unique on the bus).
@@ -502,7 +502,7 @@ impl WheelNode {
         }
         if let Some(m) = inputs.modes
             && m.valid & ModeState::VALID_MODES != 0
-            && m.flags & crate::modes::FLAG_REGULATION == 0
+            && m.flags & adcs_messages::mode_flags::FLAG_REGULATION == 0
         {
             return Err(HoldReason::ModeNotRegulating);
         }
@@ -706,3 +706,158 @@ pub fn bus_control_torque(bus: &AttitudeBus) -> Option<Vector3<f64>> {
 
 #[cfg(test)]
 mod tests;
+
+/// What a wheel's node process is given when it starts: its node configuration (what its own
+/// computer knows, derived from the scenario by the launcher), when it is on the bus, and what
+/// the run deploys (for its start-up barriers). A wheel process reads this, never the scenario,
+/// so it links no physics (`cargo tree -p adcs-node-wheel`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WheelNodeConfig {
+    /// The node's configuration.
+    pub wheel: WheelConfig,
+    /// First step the node computes; `None` for a hot-plugged wheel, which announces itself and
+    /// computes from the step the plant takes it on the bus.
+    pub start_step: Option<u64>,
+    /// First step it no longer computes (its removal, else the run's end).
+    pub end_step: u64,
+    /// Steps of the run.
+    pub run_steps: u64,
+    /// What the run puts on the bus at step 0.
+    pub deployment: adcs_messages::contract::Deployment,
+}
+
+impl WheelNodeConfig {
+    /// The configuration from its JSON text (`adcs-wheel --config`).
+    ///
+    /// # Errors
+    /// Not the JSON of a [`WheelNodeConfig`] (the message names the field), or a node
+    /// configuration [`WheelNode::new`] refuses.
+    pub fn from_json(text: &str) -> Result<Self, String> {
+        let c: Self =
+            serde_json::from_str(text).map_err(|e| format!("wheel node configuration: {e}"))?;
+        WheelNode::new(&c.wheel).map_err(|e| format!("wheel node configuration: {e}"))?;
+        if c.start_step.is_some_and(|s| s > c.end_step) || c.end_step > c.run_steps {
+            return Err(format!(
+                "wheel node configuration: steps {:?}..{} of a {}-step run; expected \
+                 start ≤ end ≤ run steps",
+                c.start_step, c.end_step, c.run_steps
+            ));
+        }
+        Ok(c)
+    }
+
+    /// The JSON text of the configuration (exact: every `f64` parses back to its bits).
+    pub fn to_json(&self) -> String {
+        // A struct of plain numbers, strings and lists always serialises.
+        serde_json::to_string(self).unwrap_or_default()
+    }
+}
+
+/// The `WheelAnnounce` of a wheel joining (`Join`) or leaving (`Leave`): its hardware as its
+/// node's configuration says, the axis as configured (unlike [`WheelNode::announce`], which
+/// announces the axis it normalised). `requested_step` 0 means "the next step boundary".
+pub fn config_announce(c: &WheelConfig, action: AnnounceAction) -> WheelAnnounce {
+    WheelAnnounce {
+        step: 0,
+        requested_step: 0,
+        wheel_id: c.id,
+        action: action.into(),
+        name: encode_name(&c.name).unwrap_or([0; 24]),
+        axis_b: c.axis_b,
+        spin_inertia_kg_m2: c.spin_inertia_kg_m2,
+        max_torque_nm: c.max_torque_nm,
+        max_momentum_nms: c.max_momentum_nms,
+        valid: WheelAnnounce::VALID_ANNOUNCE,
+        _pad: 0,
+    }
+}
+
+/// One wheel's node as it runs on the bus, in process or in its own process: the node and the
+/// rule of its first step (see [`WheelRole::step_with_registry`]).
+pub struct WheelRole {
+    id: u32,
+    name: String,
+    node: WheelNode,
+    /// Whether the law is [`DistributionLaw::Registry`].
+    uses_registry: bool,
+    /// Whether the node has computed a step (a node's first step hears no registry).
+    stepped: bool,
+}
+
+impl WheelRole {
+    /// Builds the node of one wheel.
+    ///
+    /// # Errors
+    /// The node refuses its configuration.
+    pub fn new(config: &WheelConfig) -> Result<Self, FswError> {
+        Ok(Self {
+            id: config.id,
+            name: config.name.clone(),
+            node: WheelNode::new(config)?,
+            uses_registry: config.distribution == DistributionLaw::Registry,
+            stepped: false,
+        })
+    }
+
+    /// Whether this wheel's law reads the registry of present wheels (the others' `WheelStatus`).
+    pub fn uses_registry(&self) -> bool {
+        self.uses_registry
+    }
+
+    /// Wheel id.
+    pub fn id(&self) -> u32 {
+        self.id
+    }
+
+    /// Wheel name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// `WheelCommand(k)` and `WheelStatus(k)` from `AttitudeBus(k)`, this wheel's own
+    /// `WheelTelemetry(k)` and `ModeState(k)`.
+    pub fn step(
+        &mut self,
+        k: u64,
+        attitude: &AttitudeBus,
+        telemetry: Option<&WheelTelemetry>,
+        modes: &ModeState,
+    ) -> (WheelCommand, WheelStatus) {
+        self.step_with_registry(k, attitude, telemetry, modes, None)
+    }
+
+    /// [`Self::step`] with the registry of present wheels, `(id, axis)` sorted by id, read from
+    /// the previous step's `WheelStatus` messages (used by the `registry` distribution law only).
+    ///
+    /// A node's first step (step 0, or the step it joins at) ignores `registry`: it has heard
+    /// no status yet. In one process the engine could hand it the previous step's list, but a
+    /// wheel process started at its join step subscribes after those statuses were sent, so the
+    /// rule is what makes both transports compute the same (it falls back to the dot law for
+    /// that one step).
+    pub fn step_with_registry(
+        &mut self,
+        k: u64,
+        attitude: &AttitudeBus,
+        telemetry: Option<&WheelTelemetry>,
+        modes: &ModeState,
+        registry: Option<&[RegistryEntry]>,
+    ) -> (WheelCommand, WheelStatus) {
+        let registry = if self.stepped {
+            registry
+        } else {
+            registry.map(|_| &[][..])
+        };
+        self.stepped = true;
+        let out = self.node.step(
+            k,
+            &WheelInputs {
+                attitude: Some(attitude),
+                telemetry,
+                modes: Some(modes),
+                registry,
+            },
+        );
+        (out.command, out.status)
+    }
+}

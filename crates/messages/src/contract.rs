@@ -224,7 +224,8 @@ pub fn spec(kind: NodeKind) -> &'static NodeSpec {
 }
 
 /// What a run puts on the bus: how many wheel nodes and which options change the inputs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Deployment {
     /// Wheel nodes on the bus at step 0.
     pub wheels: usize,

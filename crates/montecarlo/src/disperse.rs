@@ -18,7 +18,10 @@
 //! | `timeline.remove_wheel[NAME]` | 1 | the wheel's node leaves at the sampled time \[s\]: the in-process equivalent of a killed wheel process (its rotor stays mounted and coasts) |
 //! | `timeline.power_off[DEVICE]` | 1 | a device is switched off at the sampled time \[s\] |
 //!
-//! `NAME` may be `*`: every wheel of the scenario, each with its own samples.
+//! `NAME` may be `*`: every wheel of the scenario, each with its own samples. The inertia and
+//! axis targets also take a `truth.` prefix (truth only) or have a `knowledge.` form
+//! (`knowledge.inertia_deployed_kg_m2.diagonal`, `knowledge.wheels[NAME].axis_misalignment_deg`:
+//! the flight software's belief only); see the last assumption below.
 //!
 //! # Sampling
 //! Each dispersion draws from its own ChaCha8 stream keyed by (run seed, FNV-1a of its label),
@@ -30,9 +33,13 @@
 //! # Assumptions and limitations
 //! - Event times below 0 are clamped to 0; a time past the end of the run means the device
 //!   survived it (no event). Events are inserted after every event at or before their time.
-//! - Inertia and wheel axes describe both the truth and the flight software's knowledge: the
-//!   wheel nodes and the ads read the same scenario, so the dispersion moves both together. A
-//!   truth-only misalignment needs a truth/knowledge split in the runtime (not there yet).
+//! - Truth and knowledge: the plant flies `[spacecraft]` and `[devices]`, the ads and the wheel
+//!   nodes are configured from `[knowledge]` where the scenario declares it, else from the same
+//!   truth. So `spacecraft.inertia_…` and `devices.wheels[…].axis_misalignment_deg` move the
+//!   truth and, where nothing is declared, the belief with it (as before the split);
+//!   `truth.spacecraft.inertia_…` / `truth.devices.wheels[…].axis_misalignment_deg` move the
+//!   truth only (the belief stays at the nominal value: an unknown error), and
+//!   `knowledge.inertia_…` / `knowledge.wheels[…].axis_misalignment_deg` the belief only.
 //! - A dispersed inertia must stay physical (symmetric positive definite, principal moments
 //!   obeying the triangle inequality), else the run's scenario is refused.
 
@@ -90,6 +97,18 @@ impl Target {
     }
 }
 
+/// Which side of the truth/knowledge split a dispersion moves (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// The truth and, where the scenario declares no `[knowledge]` of it, the flight software's
+    /// belief with it (`spacecraft.…`, `devices.…`).
+    Both,
+    /// The truth only: the belief is pinned to the value before the dispersion (`truth.…`).
+    Truth,
+    /// The flight software's belief only (`knowledge.…`).
+    Knowledge,
+}
+
 /// A dispersion resolved against the nominal scenario.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dispersion {
@@ -102,6 +121,8 @@ pub struct Dispersion {
     pub distribution: Distribution,
     /// How a sample combines with the nominal value.
     pub apply: Apply,
+    /// Truth, belief or both.
+    pub side: Side,
 }
 
 impl Dispersion {
@@ -284,7 +305,30 @@ pub fn resolve(
         let distribution = spec
             .distribution()
             .map_err(|(k, m)| err(format!("{k}: {m}")))?;
-        for (label, target) in resolve_one(spec, scenario).map_err(err)? {
+        let (side, path) = side_of(&spec.target).map_err(err)?;
+        let canonical = DispersionSpec {
+            target: path,
+            ..spec.clone()
+        };
+        for (label, target) in resolve_one(&canonical, scenario).map_err(err)? {
+            let label = match side {
+                Side::Both => label,
+                Side::Truth => format!("truth.{label}"),
+                Side::Knowledge => knowledge_label(&label),
+            };
+            let has_belief = matches!(
+                target,
+                Target::InertiaElement(..)
+                    | Target::InertiaDiagonal(_)
+                    | Target::WheelMisalignment(_)
+            );
+            if side != Side::Both && !has_belief {
+                return Err(err(format!(
+                    "`{label}`: only the inertia and the wheel axes have a flight-software belief \
+                     apart from the truth; disperse `{}` without `truth.`/`knowledge.`",
+                    canonical.target
+                )));
+            }
             if out.iter().any(|d| d.label == label) {
                 return Err(err(format!("`{label}` is dispersed twice")));
             }
@@ -320,10 +364,42 @@ pub fn resolve(
                 target,
                 distribution: distribution.clone(),
                 apply: spec.apply,
+                side,
             });
         }
     }
     Ok(out)
+}
+
+/// The side a target path names and the path of the truth it maps onto: `truth.P` → `P`;
+/// `knowledge.inertia_…` → `spacecraft.inertia_…`; `knowledge.wheels[…].axis_misalignment_deg`
+/// → `devices.wheels[…].axis_misalignment_deg`.
+fn side_of(path: &str) -> Result<(Side, String), String> {
+    if let Some(rest) = path.strip_prefix("truth.") {
+        return Ok((Side::Truth, rest.to_string()));
+    }
+    if let Some(rest) = path.strip_prefix("knowledge.") {
+        if rest.starts_with("inertia_") {
+            return Ok((Side::Knowledge, format!("spacecraft.{rest}")));
+        }
+        if rest.starts_with("wheels") {
+            return Ok((Side::Knowledge, format!("devices.{rest}")));
+        }
+        return Err(format!(
+            "`{path}`: expected knowledge.inertia_deployed_kg_m2[i][j] (or .diagonal, or \
+             _stowed_) or knowledge.wheels[NAME].axis_misalignment_deg"
+        ));
+    }
+    Ok((Side::Both, path.to_string()))
+}
+
+/// The label of a belief dispersion from the label of its truth target.
+fn knowledge_label(truth: &str) -> String {
+    let rest = truth
+        .strip_prefix("spacecraft.")
+        .or_else(|| truth.strip_prefix("devices."))
+        .unwrap_or(truth);
+    format!("knowledge.{rest}")
 }
 
 fn resolve_one(spec: &DispersionSpec, s: &Scenario) -> Result<Vec<(String, Target)>, String> {
@@ -586,6 +662,112 @@ fn insert_event(s: &mut Scenario, t_s: f64, make: impl FnOnce(f64) -> TimelineEv
 /// A value the target refuses (a sensor parameter that no longer deserialises, a degenerate
 /// axis, a non-physical inertia), naming the label.
 pub fn apply(d: &Dispersion, values: &[f64], s: &mut Scenario) -> Result<(), String> {
+    match d.side {
+        Side::Both => apply_truth(d, values, s),
+        Side::Truth => {
+            pin_belief(&d.target, s);
+            apply_truth(d, values, s)
+        }
+        Side::Knowledge => apply_belief(d, values, s),
+    }
+}
+
+/// Declares the flight software's current belief of what `target` disperses (the truth, when
+/// the scenario declares none), so a truth-only dispersion leaves it where it was.
+fn pin_belief(target: &Target, s: &mut Scenario) {
+    match target {
+        Target::InertiaElement(deployed, ..) | Target::InertiaDiagonal(deployed) => {
+            let j = s.believed_inertia_kg_m2(*deployed);
+            let k = &mut s.knowledge;
+            let slot = if *deployed {
+                &mut k.inertia_deployed_kg_m2
+            } else {
+                &mut k.inertia_stowed_kg_m2
+            };
+            *slot = Some(j);
+        }
+        Target::WheelMisalignment(i) => {
+            if let Some(w) = s.devices.wheels.get(*i).cloned()
+                && !s.knowledge.wheels.iter().any(|b| b.name == w.name)
+            {
+                s.knowledge
+                    .wheels
+                    .push(adcs_runtime::scenario::WheelBelief {
+                        name: w.name,
+                        axis: w.axis,
+                    });
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Applies a belief-only dispersion to `[knowledge]` (starting from the truth where the scenario
+/// declares no belief).
+fn apply_belief(d: &Dispersion, values: &[f64], s: &mut Scenario) -> Result<(), String> {
+    let label = &d.label;
+    match &d.target {
+        Target::InertiaElement(deployed, ..) | Target::InertiaDiagonal(deployed) => {
+            let mut j = s.believed_inertia_kg_m2(*deployed);
+            perturb_inertia(&d.target, d.apply, values, &mut j)
+                .map_err(|e| format!("{label}: the dispersed inertia {e}"))?;
+            let k = &mut s.knowledge;
+            if *deployed {
+                k.inertia_deployed_kg_m2 = Some(j);
+            } else {
+                k.inertia_stowed_kg_m2 = Some(j);
+            }
+        }
+        Target::WheelMisalignment(i) => {
+            let w = s
+                .devices
+                .wheels
+                .get(*i)
+                .cloned()
+                .ok_or_else(|| format!("{label}: no wheel {i}"))?;
+            pin_belief(&d.target, s);
+            if let Some(b) = s.knowledge.wheels.iter_mut().find(|b| b.name == w.name) {
+                b.axis = tilt(b.axis, values);
+            }
+        }
+        _ => return Err(format!("{label}: no flight-software belief to disperse")),
+    }
+    Ok(())
+}
+
+/// Perturbs an inertia (element or principal moments) and checks it stays physical.
+fn perturb_inertia(
+    target: &Target,
+    a: Apply,
+    values: &[f64],
+    j: &mut [[f64; 3]; 3],
+) -> Result<(), String> {
+    match target {
+        Target::InertiaElement(_, r, c) => {
+            let v = combine(a, j[*r][*c], values[0]);
+            j[*r][*c] = v;
+            j[*c][*r] = v;
+        }
+        Target::InertiaDiagonal(_) => {
+            for (i, v) in values.iter().enumerate() {
+                j[i][i] = combine(a, j[i][i], *v);
+            }
+        }
+        _ => {}
+    }
+    check_inertia(j)
+}
+
+/// An axis tilted by the small rotation `values` \[deg\] (body axes).
+fn tilt(axis: [f64; 3], values: &[f64]) -> [f64; 3] {
+    let axis = Vector3::from(axis).normalize();
+    let dtheta = Vector3::new(values[0], values[1], values[2]).map(f64::to_radians);
+    let tilted = UnitQuaternion::from_scaled_axis(dtheta) * axis;
+    [tilted.x, tilted.y, tilted.z]
+}
+
+/// Applies a dispersion to the truth (and so to the belief where the scenario declares none).
+fn apply_truth(d: &Dispersion, values: &[f64], s: &mut Scenario) -> Result<(), String> {
     let a = d.apply;
     let label = &d.label;
     let sc = &mut s.spacecraft;
@@ -612,27 +794,14 @@ pub fn apply(d: &Dispersion, values: &[f64], s: &mut Scenario) -> Result<(), Str
             let q_new = q * UnitQuaternion::from_scaled_axis(dtheta);
             sc.initial_attitude_q_bi = adcs_attitude::to_thesis(&q_new);
         }
-        Target::InertiaElement(deployed, r, c) => {
+        Target::InertiaElement(deployed, ..) | Target::InertiaDiagonal(deployed) => {
             let j = if *deployed {
                 &mut sc.inertia_deployed_kg_m2
             } else {
                 &mut sc.inertia_stowed_kg_m2
             };
-            let v = combine(a, j[*r][*c], values[0]);
-            j[*r][*c] = v;
-            j[*c][*r] = v;
-            check_inertia(j).map_err(|e| format!("{label}: the dispersed inertia {e}"))?;
-        }
-        Target::InertiaDiagonal(deployed) => {
-            let j = if *deployed {
-                &mut sc.inertia_deployed_kg_m2
-            } else {
-                &mut sc.inertia_stowed_kg_m2
-            };
-            for (i, v) in values.iter().enumerate() {
-                j[i][i] = combine(a, j[i][i], *v);
-            }
-            check_inertia(j).map_err(|e| format!("{label}: the dispersed inertia {e}"))?;
+            perturb_inertia(&d.target, a, values, j)
+                .map_err(|e| format!("{label}: the dispersed inertia {e}"))?;
         }
         Target::ComOffset(comps) => {
             let mut g = s.plant_setup()?.geometry;
@@ -647,10 +816,7 @@ pub fn apply(d: &Dispersion, values: &[f64], s: &mut Scenario) -> Result<(), Str
                 .wheels
                 .get_mut(*i)
                 .ok_or_else(|| format!("{label}: no wheel {i}"))?;
-            let axis = Vector3::from(w.axis).normalize();
-            let dtheta = Vector3::new(values[0], values[1], values[2]).map(f64::to_radians);
-            let tilted = UnitQuaternion::from_scaled_axis(dtheta) * axis;
-            w.axis = [tilted.x, tilted.y, tilted.z];
+            w.axis = tilt(w.axis, values);
         }
         Target::WheelSpeed(i) => {
             let w = s
@@ -897,6 +1063,81 @@ mod tests {
         apply(&d[0], &[along.x, along.y, along.z], &mut s).unwrap();
         let a2 = Vector3::from(s.devices.wheels[0].axis);
         assert!(a0.angle(&a2) < 1e-12);
+    }
+
+    /// Truth and knowledge: `devices.…` moves both (no belief declared), `truth.…` only the
+    /// plant's axis (the node keeps believing the nominal one), `knowledge.…` only the node's.
+    #[test]
+    fn dispersions_target_the_truth_the_belief_or_both() {
+        let base = nominal();
+        let tilt_rw1 = |path: &str| {
+            let d = resolved(&one(path, "distribution = \"normal\"\nsigma = 0.5", "add")).unwrap();
+            assert_eq!(d.len(), 1, "{path}");
+            let mut s = base.clone();
+            apply(&d[0], &[0.0, 2.0, 0.0], &mut s).unwrap();
+            let spec = s.devices.wheels[0].clone();
+            let truth = Vector3::from(spec.axis);
+            let belief = s.believed_wheel_axis(&spec).into_inner();
+            let nominal = Vector3::from(base.devices.wheels[0].axis);
+            (
+                d[0].label.clone(),
+                truth.angle(&nominal).to_degrees(),
+                belief.angle(&nominal).to_degrees(),
+            )
+        };
+        let (label, truth, belief) = tilt_rw1("devices.wheels[rw1].axis_misalignment_deg");
+        assert_eq!(label, "devices.wheels[rw1].axis_misalignment_deg");
+        assert!(
+            (truth - 2.0).abs() < 1e-9 && (belief - 2.0).abs() < 1e-9,
+            "{truth} {belief}"
+        );
+        let (label, truth, belief) = tilt_rw1("truth.devices.wheels[rw1].axis_misalignment_deg");
+        assert_eq!(label, "truth.devices.wheels[rw1].axis_misalignment_deg");
+        assert!(
+            (truth - 2.0).abs() < 1e-9 && belief < 1e-12,
+            "{truth} {belief}"
+        );
+        let (label, truth, belief) = tilt_rw1("knowledge.wheels[rw1].axis_misalignment_deg");
+        assert_eq!(label, "knowledge.wheels[rw1].axis_misalignment_deg");
+        assert!(
+            truth < 1e-12 && (belief - 2.0).abs() < 1e-9,
+            "{truth} {belief}"
+        );
+
+        // The inertia estimate alone: the plant's inertia is untouched.
+        let d = resolved(&one(
+            "knowledge.inertia_deployed_kg_m2.diagonal",
+            "distribution = \"choice\"\nvalues = [1.1]",
+            "scale",
+        ))
+        .unwrap();
+        let (s, _) = dispersed_scenario(&base, &d, 5).unwrap();
+        assert_eq!(
+            s.spacecraft.inertia_deployed_kg_m2,
+            base.spacecraft.inertia_deployed_kg_m2
+        );
+        let j = s.believed_inertia_kg_m2(true);
+        assert_eq!(j[1][1], base.spacecraft.inertia_deployed_kg_m2[1][1] * 1.1);
+        // The dispersed scenario still validates (its [knowledge] names a real wheel etc.).
+        let text = toml::to_string(&s).unwrap();
+        adcs_runtime::Scenario::parse("dispersed.toml", &text).unwrap();
+        // Only the inertia and the axes have a belief.
+        assert!(
+            resolved(&one(
+                "truth.control.zeta",
+                "distribution = \"choice\"\nvalues = [3.0]",
+                "set"
+            ))
+            .is_err()
+        );
+        assert!(
+            resolved(&one(
+                "knowledge.zeta",
+                "distribution = \"choice\"\nvalues = [3.0]",
+                "set"
+            ))
+            .is_err()
+        );
     }
 
     #[test]

@@ -135,7 +135,7 @@ impl Engine {
     }
 
     fn start_wheel_node(&mut self, spec: &crate::scenario::WheelSpec) -> Result<(), RunError> {
-        let node = WheelRole::new(spec, &self.scenario)?;
+        let node = crate::roles::wheel_role(spec, &self.scenario)?;
         let pos = self.wheels.partition_point(|w| w.id() < spec.id);
         self.wheels.insert(pos, node);
         Ok(())

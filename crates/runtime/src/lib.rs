@@ -2,7 +2,7 @@
 //! nodes in one process, and run summaries.
 
 pub mod engine;
-pub mod fp;
+pub use adcs_fsw::fp;
 pub mod lifecycle;
 pub mod mcap_read;
 pub mod mission;

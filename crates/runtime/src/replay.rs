@@ -793,7 +793,7 @@ impl<'s> Replayer<'s> {
                                     .transpose()?
                             }
                             .ok_or_else(|| format!("wheel {}: no specification", wr.name))?;
-                            wr.role = Some(WheelRole::new(&spec, self.scenario).map_err(err)?);
+                            wr.role = Some(roles::wheel_role(&spec, self.scenario).map_err(err)?);
                             self.cmp.report.first_step = k;
                         }
                         let attitude: AttitudeBus = w.get("/attitude", k)?.unwrap_or_default();

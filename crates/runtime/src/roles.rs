@@ -26,9 +26,9 @@ use adcs_actuators::wheel::WheelHealth;
 use adcs_fsw::ads::{AdsInputs, GainsConfig, Navigation as FswNavigation, TargetConfig};
 use adcs_fsw::modes::ModesInputs;
 use adcs_fsw::mtq::{DetumbleConfig, MtqInputs};
+pub use adcs_fsw::wheel::WheelNodeConfig;
 use adcs_fsw::{
     AdsConfig, AdsNode, MainMode, ModesConfig, ModesNode, MtqConfig, MtqNode, WheelConfig,
-    WheelInputs, WheelNode,
 };
 use adcs_messages::{
     AttitudeBus, DipoleCommand, Membership, MembershipChange, ModeState, SensorFrame, Truth,
@@ -40,11 +40,8 @@ use nalgebra::{Matrix3, Vector3};
 /// The ads configuration of a scenario: start epoch, navigation, estimator, the inertia estimate
 /// of the initial (stowed or deployed) configuration, LVLH target and PD gains.
 pub fn ads_config(scenario: &Scenario) -> AdsConfig {
-    let inertia = if scenario.spacecraft.deployed {
-        scenario.spacecraft.inertia_deployed_kg_m2
-    } else {
-        scenario.spacecraft.inertia_stowed_kg_m2
-    };
+    // What the flight software believes ([knowledge]), not the plant's truth.
+    let inertia = scenario.believed_inertia_kg_m2(scenario.spacecraft.deployed);
     let [roll, pitch, yaw] = scenario.control.target_euler123_deg.map(f64::to_radians);
     AdsConfig {
         start_epoch_utc: scenario.simulation.start_utc.clone(),
@@ -111,7 +108,7 @@ pub fn wheel_config(spec: &WheelSpec, scenario: &Scenario) -> WheelConfig {
     WheelConfig {
         id: spec.id,
         name: spec.name.clone(),
-        axis_b: hw.axis_b.into_inner().into(),
+        axis_b: scenario.believed_wheel_axis(spec).into_inner().into(),
         spin_inertia_kg_m2: hw.params.rotor_inertia_kg_m2,
         max_torque_nm: hw.params.current_limit_a * hw.params.torque_constant_nm_per_a,
         max_momentum_nms: hw.params.max_momentum_nms(),
@@ -123,7 +120,7 @@ pub fn wheel_config(spec: &WheelSpec, scenario: &Scenario) -> WheelConfig {
                 .devices
                 .wheels
                 .iter()
-                .map(|w| (w.id, Scenario::wheel_hardware(w).axis_b.into_inner().into()))
+                .map(|w| (w.id, scenario.believed_wheel_axis(w).into_inner().into()))
                 .collect();
             list.sort_by_key(|(id, _)| *id);
             list
@@ -200,20 +197,7 @@ pub fn wheel_announce(
     scenario: &Scenario,
     action: adcs_messages::AnnounceAction,
 ) -> adcs_messages::WheelAnnounce {
-    let c = wheel_config(spec, scenario);
-    adcs_messages::WheelAnnounce {
-        step: 0,
-        requested_step: 0,
-        wheel_id: spec.id,
-        action: action.into(),
-        name: encode_name(&spec.name).unwrap_or([0; 24]),
-        axis_b: c.axis_b,
-        spin_inertia_kg_m2: c.spin_inertia_kg_m2,
-        max_torque_nm: c.max_torque_nm,
-        max_momentum_nms: c.max_momentum_nms,
-        valid: adcs_messages::WheelAnnounce::VALID_ANNOUNCE,
-        _pad: 0,
-    }
+    adcs_fsw::wheel::config_announce(&wheel_config(spec, scenario), action)
 }
 
 /// The spec of a wheel from its `Join` announcement (the inverse of [`wheel_announce`] for a
@@ -660,7 +644,7 @@ impl AdsRole {
             && sensors.valid & SensorFrame::VALID_STATUS != 0
             && sensors.status & SensorFrame::STATUS_SOLAR_PANELS_DEPLOYED != 0
         {
-            let j = self.scenario.spacecraft.inertia_deployed_kg_m2;
+            let j = self.scenario.believed_inertia_kg_m2(true);
             self.ads
                 .set_inertia_estimate(&Matrix3::from_fn(|i, c| j[i][c]))
                 .map_err(|e| step_err(k, &e))?;
@@ -714,7 +698,7 @@ impl AdsRole {
         for event in self.cursor.due(&self.scenario, k) {
             match event {
                 TimelineEvent::Deploy { .. } => {
-                    let j = self.scenario.spacecraft.inertia_deployed_kg_m2;
+                    let j = self.scenario.believed_inertia_kg_m2(true);
                     let m = Matrix3::from_fn(|i, c| j[i][c]);
                     self.ads
                         .set_inertia_estimate(&m)
@@ -811,93 +795,38 @@ impl ModesRole {
     }
 }
 
-/// One wheel's node.
-pub struct WheelRole {
-    id: u32,
-    name: String,
-    node: WheelNode,
-    /// Whether the law is [`adcs_fsw::wheel::DistributionLaw::Registry`].
-    uses_registry: bool,
-    /// Whether the node has computed a step (a node's first step hears no registry).
-    stepped: bool,
+/// One wheel's node (the flight software's own type: a wheel process builds it without the
+/// scenario, from its [`WheelNodeConfig`]).
+pub use adcs_fsw::wheel::WheelRole;
+
+/// Builds the node of one wheel of the scenario ([`wheel_config`]).
+///
+/// # Errors
+/// The node refuses its configuration.
+pub fn wheel_role(spec: &WheelSpec, scenario: &Scenario) -> Result<WheelRole, RunError> {
+    WheelRole::new(&wheel_config(spec, scenario))
+        .map_err(|e| RunError::Setup(format!("wheel {}: {e}", spec.name)))
 }
 
-impl WheelRole {
-    /// Builds the node of one wheel ([`wheel_config`]).
-    ///
-    /// # Errors
-    /// The node refuses its configuration.
-    pub fn new(spec: &WheelSpec, scenario: &Scenario) -> Result<Self, RunError> {
-        let node = WheelNode::new(&wheel_config(spec, scenario))
-            .map_err(|e| RunError::Setup(format!("wheel {}: {e}", spec.name)))?;
-        Ok(Self {
-            id: spec.id,
-            name: spec.name.clone(),
-            node,
-            uses_registry: spec.distribution == adcs_fsw::wheel::DistributionLaw::Registry,
-            stepped: false,
-        })
-    }
-
-    /// Whether this wheel's law reads the registry of present wheels (the others' `WheelStatus`).
-    pub fn uses_registry(&self) -> bool {
-        self.uses_registry
-    }
-
-    /// Wheel id.
-    pub fn id(&self) -> u32 {
-        self.id
-    }
-
-    /// Wheel name.
-    pub fn name(&self) -> &str {
-        &self.name
-    }
-
-    /// Step 5: `WheelCommand(k)` and `WheelStatus(k)` from `AttitudeBus(k)`, this wheel's own
-    /// `WheelTelemetry(k)` and `ModeState(k)`.
-    pub fn step(
-        &mut self,
-        k: u64,
-        attitude: &AttitudeBus,
-        telemetry: Option<&WheelTelemetry>,
-        modes: &ModeState,
-    ) -> (WheelCommand, WheelStatus) {
-        self.step_with_registry(k, attitude, telemetry, modes, None)
-    }
-
-    /// [`Self::step`] with the registry of present wheels, `(id, axis)` sorted by id, read from
-    /// the previous step's `WheelStatus` messages (used by the `registry` distribution law only).
-    ///
-    /// A node's first step (step 0, or the step it joins at) ignores `registry`: it has heard
-    /// no status yet. In one process the engine could hand it the previous step's list, but a
-    /// wheel process started at its join step subscribes after those statuses were sent, so the
-    /// rule is what makes both transports compute the same (it falls back to the dot law for
-    /// that one step).
-    pub fn step_with_registry(
-        &mut self,
-        k: u64,
-        attitude: &AttitudeBus,
-        telemetry: Option<&WheelTelemetry>,
-        modes: &ModeState,
-        registry: Option<&[adcs_fsw::wheel::RegistryEntry]>,
-    ) -> (WheelCommand, WheelStatus) {
-        let registry = if self.stepped {
-            registry
+/// What the process of wheel `spec` is given (`adcs-wheel --config`): its node configuration,
+/// its steps on the bus ([`wheel_node_span`]; `live`: a hot-plugged wheel, which joins when the
+/// plant takes it) and the run's deployment.
+pub fn wheel_node_config(spec: &WheelSpec, scenario: &Scenario, live: bool) -> WheelNodeConfig {
+    let span = wheel_node_span(scenario, &spec.name);
+    WheelNodeConfig {
+        wheel: wheel_config(spec, scenario),
+        start_step: if live {
+            None
         } else {
-            registry.map(|_| &[][..])
-        };
-        self.stepped = true;
-        let out = self.node.step(
-            k,
-            &WheelInputs {
-                attitude: Some(attitude),
-                telemetry,
-                modes: Some(modes),
-                registry,
-            },
-        );
-        (out.command, out.status)
+            Some(span.map_or(0, |s| s.start_step))
+        },
+        end_step: if live {
+            scenario.steps()
+        } else {
+            span.map_or(scenario.steps(), |s| s.end_step)
+        },
+        run_steps: scenario.steps(),
+        deployment: scenario.deployment(),
     }
 }
 
@@ -948,6 +877,50 @@ mod tests {
     use crate::scenario::ROLL30_SCENARIO;
 
     const SWAP: &str = include_str!("../../../scenarios/wheel_swap.toml");
+
+    /// `[knowledge]` configures the flight software, never the plant: the ads's inertia
+    /// estimate and a wheel node's axis come from it, the plant flies the truth.
+    #[test]
+    fn the_flight_software_is_configured_from_its_belief_and_the_plant_from_the_truth() {
+        let truth = Scenario::parse("roll30", ROLL30_SCENARIO).unwrap();
+        let text = format!(
+            "{ROLL30_SCENARIO}\n[knowledge]\ninertia_stowed_kg_m2 = [[1.0, 0.0, 0.0], [0.0, 5.0, \
+             0.0], [0.0, 0.0, 5.5]]\ninertia_deployed_kg_m2 = [[2.6, 0.0, 0.0], [0.0, 5.2, 0.0], \
+             [0.0, 0.0, 6.9]]\n[[knowledge.wheels]]\nname = \"rw1\"\naxis = [0.0, 0.0, 2.0]\n"
+        );
+        let s = Scenario::parse("roll30-belief", &text).unwrap();
+        let rw1 = &s.devices.wheels[0];
+        assert_eq!(wheel_config(rw1, &s).axis_b, [0.0, 0.0, 1.0]);
+        assert_eq!(wheel_config(rw1, &truth).axis_b, {
+            let a = Vector3::from(rw1.axis).normalize();
+            [a.x, a.y, a.z]
+        });
+        // The other wheels and the design assembly of the central law follow the belief too.
+        let rw2 = wheel_config(&s.devices.wheels[1], &s);
+        assert_eq!(
+            rw2.axis_b,
+            wheel_config(&truth.devices.wheels[1], &truth).axis_b
+        );
+        assert_eq!(rw2.design_assembly[0], (1, [0.0, 0.0, 1.0]));
+        let ads = ads_config(&s);
+        let expected = if s.spacecraft.deployed { 2.6 } else { 1.0 };
+        assert_eq!(ads.inertia_estimate_kg_m2[0][0], expected);
+        // The plant mounts the true axis and flies the true inertia.
+        let plant = PlantRole::new(&s).unwrap();
+        let truth_plant = PlantRole::new(&truth).unwrap();
+        assert_eq!(
+            s.plant_setup().unwrap().inertia_stowed_b,
+            truth.plant_setup().unwrap().inertia_stowed_b
+        );
+        assert_eq!(plant.plant().wheel_ids(), truth_plant.plant().wheel_ids());
+        // A belief about a wheel the scenario does not have is refused, naming the field.
+        let bad = text.replace(
+            "[[knowledge.wheels]]\nname = \"rw1\"",
+            "[[knowledge.wheels]]\nname = \"rw9\"",
+        );
+        let e = Scenario::parse("bad", &bad).unwrap_err().to_string();
+        assert!(e.contains("knowledge.wheels[0].name"), "{e}");
+    }
 
     #[test]
     fn wheel_spans_follow_the_timeline_at_step_boundaries() {

@@ -182,6 +182,41 @@ impl Default for EnvironmentSpec {
     }
 }
 
+/// `[knowledge]`: the flight software's belief about the spacecraft, where it differs from the
+/// truth of `[spacecraft]` and `[devices]` (every field absent: the flight software knows the
+/// truth). The plant always flies the truth; the ads and the wheel nodes are configured from
+/// the belief, so an inertia or alignment error is modelled by declaring both.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Knowledge {
+    /// The ads's inertia estimate with the panels stowed (absent: the truth).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia_stowed_kg_m2: Option<[[f64; 3]; 3]>,
+    /// The ads's inertia estimate with the panels deployed (absent: the truth).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inertia_deployed_kg_m2: Option<[[f64; 3]; 3]>,
+    /// Wheels whose node believes another spin axis than the one mounted.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub wheels: Vec<WheelBelief>,
+}
+
+impl Knowledge {
+    /// Whether nothing differs from the truth.
+    pub fn is_truth(&self) -> bool {
+        *self == Self::default()
+    }
+}
+
+/// One wheel's believed axis in `[[knowledge.wheels]]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WheelBelief {
+    /// The wheel (of `[[devices.wheels]]` or an `add_wheel` event).
+    pub name: String,
+    /// The spin axis its node believes, body frame (normalised on reading).
+    pub axis: [f64; 3],
+}
+
 /// One reaction wheel in `[[devices.wheels]]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -520,6 +555,10 @@ pub struct Scenario {
     pub environment: EnvironmentSpec,
     /// `[devices]`.
     pub devices: Devices,
+    /// `[knowledge]`: what the flight software believes of the spacecraft where it differs from
+    /// the truth above (absent: it knows the truth).
+    #[serde(default, skip_serializing_if = "Knowledge::is_truth")]
+    pub knowledge: Knowledge,
     /// `[control]`.
     #[serde(default)]
     pub control: ControlSpec,
@@ -815,6 +854,28 @@ impl Scenario {
     /// Unparsable `start_utc` (already checked by [`Scenario::parse`]).
     pub fn start(&self) -> Result<Epoch, String> {
         parse_utc(&self.simulation.start_utc).map_err(|e| e.to_string())
+    }
+
+    /// The inertia the flight software believes (`[knowledge]`, else the truth) \[kg m²\].
+    pub fn believed_inertia_kg_m2(&self, deployed: bool) -> [[f64; 3]; 3] {
+        if deployed {
+            self.knowledge
+                .inertia_deployed_kg_m2
+                .unwrap_or(self.spacecraft.inertia_deployed_kg_m2)
+        } else {
+            self.knowledge
+                .inertia_stowed_kg_m2
+                .unwrap_or(self.spacecraft.inertia_stowed_kg_m2)
+        }
+    }
+
+    /// The unit spin axis the node of wheel `spec` believes (`[[knowledge.wheels]]`, else the
+    /// mounted one).
+    pub fn believed_wheel_axis(&self, spec: &WheelSpec) -> Unit<Vector3<f64>> {
+        match self.knowledge.wheels.iter().find(|b| b.name == spec.name) {
+            Some(b) => Unit::new_normalize(Vector3::from(b.axis)),
+            None => Self::wheel_hardware(spec).axis_b,
+        }
     }
 
     /// Hardware of one wheel spec.

@@ -155,6 +155,7 @@ pub fn check(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
         "spacecraft.inertia_deployed_kg_m2",
         &sc.inertia_deployed_kg_m2,
     )?;
+    check_knowledge(s, file)?;
     for (i, w) in sc.initial_rate_deg_s.iter().enumerate() {
         within(
             file,
@@ -386,6 +387,49 @@ fn check_sar_passes(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
             ));
         }
         previous = Some(t);
+    }
+    Ok(())
+}
+
+/// `[knowledge]`: physical inertia estimates, believed axes of wheels the scenario has (each
+/// once), finite and non-zero.
+fn check_knowledge(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
+    let k = &s.knowledge;
+    if let Some(j) = &k.inertia_stowed_kg_m2 {
+        check_inertia(file, "knowledge.inertia_stowed_kg_m2", j)?;
+    }
+    if let Some(j) = &k.inertia_deployed_kg_m2 {
+        check_inertia(file, "knowledge.inertia_deployed_kg_m2", j)?;
+    }
+    for (i, b) in k.wheels.iter().enumerate() {
+        let field = format!("knowledge.wheels[{i}]");
+        if crate::roles::wheel_spec(s, &b.name).is_none() {
+            return Err(bad(
+                file,
+                &format!("{field}.name"),
+                format!(
+                    "is {:?}; expected a wheel of devices.wheels or of an add_wheel event",
+                    b.name
+                ),
+            ));
+        }
+        if k.wheels[..i].iter().any(|o| o.name == b.name) {
+            return Err(bad(
+                file,
+                &format!("{field}.name"),
+                format!("is {:?} again; expected each wheel once", b.name),
+            ));
+        }
+        for (c, a) in b.axis.iter().enumerate() {
+            within(file, &format!("{field}.axis[{c}]"), *a, -1e6, 1e6, "")?;
+        }
+        if nalgebra::Vector3::from(b.axis).norm() < 1e-9 {
+            return Err(bad(
+                file,
+                &format!("{field}.axis"),
+                "is zero; expected a direction".into(),
+            ));
+        }
     }
     Ok(())
 }

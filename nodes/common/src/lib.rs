@@ -59,10 +59,12 @@
 //! subscriber left ([`wait_unsubscribed`]).
 
 use adcs_bus::{BusError, BusNode, Publisher, RunConfig, Subscriber, WaitPolicy, ZeroCopySend};
-use adcs_messages::contract::{self, NodeKind};
+use adcs_messages::contract::{self, Deployment, NodeKind};
 use adcs_messages::{BusMessage, Membership, Service, WheelStatus};
+#[cfg(feature = "scenario")]
 use adcs_runtime::Scenario;
 use std::collections::{BTreeMap, BTreeSet};
+#[cfg(feature = "scenario")]
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -141,22 +143,31 @@ pub const STARTUP_POLICY: WaitPolicy = WaitPolicy {
 /// How long a finished process waits for the recorder to drain and exit.
 pub const DRAIN_TIMEOUT: Duration = Duration::from_secs(120);
 
-/// The arguments every node takes.
+/// The arguments every node process takes.
 #[derive(Debug, Clone, clap::Args)]
-pub struct NodeArgs {
+pub struct RunArgs {
     /// Run id (the iceoryx2 namespace shared by every process of the run).
     #[arg(long = "run")]
     pub run_id: String,
+    /// Watchdog \[s\]: how long a peer that is alive but silent is waited for before this node
+    /// fails (default 30).
+    #[arg(long = "watchdog-s", value_parser = parse_watchdog_s)]
+    pub watchdog: Option<Duration>,
+}
+
+/// The arguments of a node that reads the scenario (all but the wheel).
+#[cfg(feature = "scenario")]
+#[derive(Debug, Clone, clap::Args)]
+pub struct NodeArgs {
+    /// Run id and watchdog.
+    #[command(flatten)]
+    pub run: RunArgs,
     /// Scenario file (TOML).
     #[arg(long)]
     pub scenario: PathBuf,
     /// Override the scenario's seed.
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Watchdog \[s\]: how long a peer that is alive but silent is waited for before this node
-    /// fails (default 30).
-    #[arg(long = "watchdog-s", value_parser = parse_watchdog_s)]
-    pub watchdog: Option<Duration>,
 }
 
 /// Why a node stopped.
@@ -177,8 +188,12 @@ pub enum NodeError {
     #[error(transparent)]
     Bus(#[from] BusError),
     /// A role refused its configuration or state.
+    #[cfg(feature = "scenario")]
     #[error(transparent)]
     Run(#[from] adcs_runtime::RunError),
+    /// The node's configuration (`--config`) was refused.
+    #[error("{0}")]
+    Config(String),
     /// Writing a result failed.
     #[error("{0}")]
     Output(String),
@@ -187,19 +202,29 @@ pub enum NodeError {
     Contract(String),
 }
 
-/// The run namespace and the scenario of a node; sets the floating-point mode of the process
-/// (`adcs_runtime::fp`).
+/// The run namespace of a node; sets the floating-point mode of the process (`adcs_fsw::fp`)
+/// and the watchdog.
 ///
 /// # Errors
-/// An invalid run id, or a scenario that cannot be read or parsed.
-pub fn open(args: &NodeArgs) -> Result<(RunConfig, Scenario), NodeError> {
+/// An invalid run id.
+pub fn open_run(args: &RunArgs) -> Result<RunConfig, NodeError> {
     // The same floating-point mode as `adcs run` in process (bit-identical transports).
-    adcs_runtime::fp::flush_subnormals_to_zero();
+    adcs_fsw::fp::flush_subnormals_to_zero();
     let mut run = RunConfig::new(&args.run_id)?;
     if let Some(w) = args.watchdog {
         run = run.with_watchdog(w);
         let _ = WATCHDOG.set(w);
     }
+    Ok(run)
+}
+
+/// The run namespace and the scenario of a node ([`open_run`]).
+///
+/// # Errors
+/// An invalid run id, or a scenario that cannot be read or parsed.
+#[cfg(feature = "scenario")]
+pub fn open(args: &NodeArgs) -> Result<(RunConfig, Scenario), NodeError> {
+    let run = open_run(&args.run)?;
     let text = std::fs::read_to_string(&args.scenario)
         .map_err(|e| NodeError::Scenario(format!("{}: {e}", args.scenario.display())))?;
     let mut scenario = Scenario::parse(&args.scenario.display().to_string(), &text)
@@ -224,6 +249,7 @@ pub fn exit_code(program: &str, outcome: Result<(), NodeError>) -> ExitCode {
 }
 
 /// Number of wheel nodes on the bus at step 0.
+#[cfg(feature = "scenario")]
 pub fn initial_wheels(scenario: &Scenario) -> usize {
     scenario.devices.wheels.len()
 }
@@ -231,6 +257,7 @@ pub fn initial_wheels(scenario: &Scenario) -> usize {
 /// Subscribers a publisher of `service` waits for before its first sample: the readers the node
 /// contract declares ([`adcs_messages::contract::startup_subscribers`]; the launcher is one of
 /// them for `Membership`; every per-wheel service also has the recorder).
+#[cfg(feature = "scenario")]
 pub fn expected_subscribers(service: Service, scenario: &Scenario) -> usize {
     contract::startup_subscribers(service, &scenario.deployment())
 }
@@ -259,16 +286,33 @@ pub fn input<T: BusMessage + ZeroCopySend>(
     })
 }
 
-/// [`Publisher::wait_for_subscribers`] with the count of [`expected_subscribers`].
+/// [`Publisher::wait_for_subscribers`] with the count the node contract gives for `deployment`
+/// ([`adcs_messages::contract::startup_subscribers`]).
 ///
 /// # Errors
 /// The barrier timed out.
+pub fn startup_barrier<T: BusMessage + ZeroCopySend>(
+    publisher: &Publisher<T>,
+    service: Service,
+    deployment: &Deployment,
+) -> Result<(), BusError> {
+    publisher.wait_for_subscribers(
+        contract::startup_subscribers(service, deployment),
+        &STARTUP_POLICY,
+    )
+}
+
+/// [`startup_barrier`] with the scenario's deployment ([`expected_subscribers`]).
+///
+/// # Errors
+/// The barrier timed out.
+#[cfg(feature = "scenario")]
 pub fn barrier<T: BusMessage + ZeroCopySend>(
     publisher: &Publisher<T>,
     service: Service,
     scenario: &Scenario,
 ) -> Result<(), BusError> {
-    publisher.wait_for_subscribers(expected_subscribers(service, scenario), &STARTUP_POLICY)
+    startup_barrier(publisher, service, &scenario.deployment())
 }
 
 /// The end-of-step marker of the membership list of step `k` (`valid == 0`: no change).
@@ -507,7 +551,7 @@ pub fn wait_unsubscribed<T: BusMessage + ZeroCopySend>(
     Ok(())
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "scenario"))]
 mod tests {
     use super::*;
     use adcs_runtime::ROLL30_SCENARIO;

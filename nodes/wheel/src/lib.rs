@@ -1,17 +1,20 @@
 //! The process of one reaction wheel's node in `adcs run --transport ipc` (binary `adcs-wheel
-//! --wheel NAME`): a thin adapter around `adcs_runtime::roles::WheelRole` (decentralized PD and
-//! distribution law, thesis ch. 9–10). It knows only its own wheel. Inputs of step k:
+//! --wheel NAME --config JSON`): a thin adapter around `adcs_fsw::wheel::WheelRole`
+//! (decentralized PD and distribution law, thesis ch. 9–10). It knows only its own wheel: it
+//! reads no scenario, only the configuration the launcher derived for it
+//! (`adcs_fsw::wheel::WheelNodeConfig`: axis, limits, law, its steps on the bus and the run's
+//! deployment), so it links no physics (`cargo tree -p adcs-node-wheel`). Inputs of step k:
 //! `AttitudeBus(k)`, its `WheelTelemetry(k)`, `ModeState(k)`; outputs `WheelCommand(k)` and
 //! `WheelStatus(k)`.
 //!
 //! # Scenario wheels
-//! A wheel of the scenario computes the steps of `adcs_runtime::roles::wheel_node_span`: from 0
-//! (or its `add_wheel` step, when the launcher starts it) up to its `remove_wheel` step, where it
-//! leaves the bus gracefully.
+//! A wheel of the scenario computes the steps of its configuration (from
+//! `adcs_runtime::roles::wheel_node_span`): from 0 (or its `add_wheel` step, when the launcher
+//! starts it) up to its `remove_wheel` step, where it leaves the bus gracefully.
 //!
-//! # Hot-plugged wheels (`adcs wheel add`, `--axis`/`--id`)
-//! A wheel that is not in the scenario is started by the launcher with its axis and id: the table
-//! 7 wheel at rest (`adcs_runtime::roles::live_wheel_spec`). It opens its ports, announces itself
+//! # Hot-plugged wheels (`adcs wheel add`)
+//! A wheel that is not in the scenario has no start step in its configuration: the table 7
+//! wheel at rest on the axis the user gave (`adcs_runtime::roles::live_wheel_spec`). It opens its ports, announces itself
 //! (`WheelAnnounce` `Join` with its hardware: axis, spin inertia, limits) and waits for the
 //! plant's membership list to report it `Joined` at a step boundary `k₀`; it computes from `k₀`.
 //! If the list goes [`JOIN_WINDOW_STEPS`] steps past the announcement without it, the plant
@@ -41,15 +44,13 @@
 
 use adcs_bus::BusNode;
 use adcs_fsw::wheel::RegistryEntry;
+use adcs_fsw::wheel::{WheelNodeConfig, WheelRole};
 use adcs_messages::contract::NodeKind;
 use adcs_messages::{
     AnnounceAction, AttitudeBus, Membership, MembershipChange, ModeState, Service, WheelAnnounce,
     WheelCommand, WheelStatus, WheelTelemetry,
 };
-use adcs_node_common::{self as common, NodeArgs, NodeError, STARTUP_POLICY, barrier};
-use adcs_runtime::roles::{
-    WheelRole, live_wheel_spec, wheel_announce, wheel_node_span, wheel_spec,
-};
+use adcs_node_common::{self as common, NodeError, RunArgs, STARTUP_POLICY};
 use clap::Parser;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -68,39 +69,20 @@ pub const JOIN_WINDOW_STEPS: u64 = 3;
 )]
 pub struct Args {
     #[command(flatten)]
-    node: NodeArgs,
-    /// Name of the wheel (in the scenario, or the new name of a hot-plugged wheel).
+    run: RunArgs,
+    /// Name of the wheel (names its node on the bus; the configuration's wheel).
     #[arg(long)]
     wheel: String,
-    /// Spin axis `X,Y,Z` (body axes) of a hot-plugged wheel that is not in the scenario.
-    #[arg(long, requires = "id")]
-    axis: Option<String>,
-    /// Id of a hot-plugged wheel.
-    #[arg(long, requires = "axis")]
-    id: Option<u32>,
+    /// The wheel node's configuration, JSON (`adcs_fsw::wheel::WheelNodeConfig`): what this
+    /// wheel's computer knows, written by the launcher from the scenario.
+    #[arg(long)]
+    config: String,
 }
 
 /// Entry point of `adcs-wheel`.
 pub fn main() -> ExitCode {
     let args = Args::parse();
     common::exit_code("adcs-wheel", run(&args))
-}
-
-/// Parses `X,Y,Z`.
-///
-/// # Errors
-/// Not three comma-separated numbers.
-pub fn parse_axis(text: &str) -> Result<[f64; 3], String> {
-    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
-    let bad = || format!("{text:?}: expected three numbers X,Y,Z");
-    if parts.len() != 3 {
-        return Err(bad());
-    }
-    let mut out = [0.0; 3];
-    for (o, p) in out.iter_mut().zip(&parts) {
-        *o = p.parse().map_err(|_| bad())?;
-    }
-    Ok(out)
 }
 
 /// Whether the membership list `changes` takes wheel `id`'s node off the bus.
@@ -117,42 +99,21 @@ pub fn removes(changes: &[Membership], id: u32) -> bool {
 /// Runs the node of one wheel.
 ///
 /// # Errors
-/// Unknown wheel, bus, node or scenario failures; a refused hot-plug join.
+/// A refused configuration, bus or node failures; a refused hot-plug join.
 pub fn run(args: &Args) -> Result<(), NodeError> {
-    let (run, scenario) = common::open(&args.node)?;
-    let live = match (&args.axis, args.id) {
-        (Some(axis), Some(id)) => {
-            let axis = parse_axis(axis).map_err(|detail| NodeError::Argument {
-                arg: "--axis",
-                detail,
-            })?;
-            if wheel_spec(&scenario, &args.wheel).is_some() {
-                return Err(NodeError::Argument {
-                    arg: "--wheel",
-                    detail: format!("the scenario already has a wheel named {:?}", args.wheel),
-                });
-            }
-            Some(
-                live_wheel_spec(&args.wheel, id, axis).map_err(|detail| NodeError::Argument {
-                    arg: "--axis",
-                    detail,
-                })?,
-            )
-        }
-        _ => None,
-    };
-    let unknown = || NodeError::Argument {
-        arg: "--wheel",
-        detail: format!("the scenario has no wheel named {:?}", args.wheel),
-    };
-    let spec = match &live {
-        Some(s) => s.clone(),
-        None => wheel_spec(&scenario, &args.wheel)
-            .ok_or_else(unknown)?
-            .clone(),
-    };
-    let id = spec.id;
-    let mut role = WheelRole::new(&spec, &scenario)?;
+    let run = common::open_run(&args.run)?;
+    let config = WheelNodeConfig::from_json(&args.config).map_err(NodeError::Config)?;
+    if config.wheel.name != args.wheel {
+        return Err(NodeError::Argument {
+            arg: "--wheel",
+            detail: format!(
+                "{:?}, but the configuration is wheel {:?}'s",
+                args.wheel, config.wheel.name
+            ),
+        });
+    }
+    let id = config.wheel.id;
+    let mut role = WheelRole::new(&config.wheel).map_err(|e| NodeError::Config(e.to_string()))?;
     let node = BusNode::new(&run, &common::wheel_node_name(&args.wheel))?;
     // First of all ports: it must exist before any status it needs is sent (the other wheels
     // send theirs only after `AttitudeBus`, which waits for this node's attitude subscriber; the
@@ -177,26 +138,23 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
         common::input::<WheelTelemetry>(&node, NodeKind::Wheel, Service::WheelTelemetry, Some(id))?;
     let command = node.publisher::<WheelCommand>(Service::WheelCommand, Some(id))?;
     let status = node.publisher::<WheelStatus>(Service::WheelStatus, None)?;
-    let (start_step, end_step) = match &live {
+    let (start_step, end_step) = match config.start_step {
+        Some(start) => (start, config.end_step),
         None => {
-            let span = wheel_node_span(&scenario, &args.wheel).ok_or_else(unknown)?;
-            (span.start_step, span.end_step)
-        }
-        Some(spec) => {
             let announce = node.publisher::<WheelAnnounce>(Service::WheelAnnounce, None)?;
             let k0 = join(
                 &mut membership,
                 &announce,
-                spec,
-                &scenario,
+                &config,
                 statuses.as_mut().map(|s| (s, &mut registry)),
             )?;
-            (k0, scenario.steps())
+            (k0, config.end_step)
         }
     };
-    barrier(&command, Service::WheelCommand, &scenario)?;
-    barrier(&status, Service::WheelStatus, &scenario)?;
-    let mut removed = end_step < scenario.steps();
+    let deployment = config.deployment;
+    common::startup_barrier(&command, Service::WheelCommand, &deployment)?;
+    common::startup_barrier(&status, Service::WheelStatus, &deployment)?;
+    let mut removed = end_step < config.run_steps;
     for k in start_step..end_step {
         // Wake on the causally last input; the others are then queued.
         modes.wait_for_arrival(k, &common::step_policy())?;
@@ -293,8 +251,7 @@ impl Registry {
 fn join(
     membership: &mut adcs_bus::Subscriber<'_, Membership>,
     announce: &adcs_bus::Publisher<WheelAnnounce>,
-    spec: &adcs_runtime::scenario::WheelSpec,
-    scenario: &adcs_runtime::Scenario,
+    config: &WheelNodeConfig,
     mut statuses: Option<(&mut adcs_bus::Subscriber<'_, WheelStatus>, &mut Registry)>,
 ) -> Result<u64, NodeError> {
     // The plant is the announcement's one subscriber.
@@ -303,7 +260,11 @@ fn join(
     while let Some(m) = membership.receive()? {
         last_seen = Some(m.step);
     }
-    announce.send(&wheel_announce(spec, scenario, AnnounceAction::Join))?;
+    announce.send(&adcs_fsw::wheel::config_announce(
+        &config.wheel,
+        AnnounceAction::Join,
+    ))?;
+    let spec = &config.wheel;
     let start = Instant::now();
     let mut first_after = None;
     loop {
@@ -348,10 +309,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn axes_parse_and_removals_are_found() {
-        assert_eq!(parse_axis("0, 0,1").unwrap(), [0.0, 0.0, 1.0]);
-        assert!(parse_axis("0,1").is_err());
-        assert!(parse_axis("0,1,x").is_err());
+    fn removals_are_found() {
         let m = |id, change: MembershipChange| Membership {
             wheel_id: id,
             change: change.into(),

@@ -256,7 +256,7 @@ fn mode_state_without_regulation_holds() {
     let b = bus();
     let mut modes = ModeState {
         valid: ModeState::VALID_MODES,
-        flags: crate::modes::FLAG_DETUMBLING,
+        flags: adcs_messages::mode_flags::FLAG_DETUMBLING,
         ..ModeState::default()
     };
     fn inputs<'a>(b: &'a AttitudeBus, m: &'a ModeState) -> WheelInputs<'a> {
@@ -270,7 +270,7 @@ fn mode_state_without_regulation_holds() {
     let out = node.step(1, &inputs(&b, &modes));
     assert_eq!(out.report.hold, Some(HoldReason::ModeNotRegulating));
     assert_eq!(out.command.torque_cmd_nm, 0.0);
-    modes.flags = crate::modes::FLAG_REGULATION;
+    modes.flags = adcs_messages::mode_flags::FLAG_REGULATION;
     assert!(node.step(1, &inputs(&b, &modes)).command.torque_cmd_nm != 0.0);
 }
 
