@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{describe, run};
+use common::{describe, run, shortened};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -36,48 +36,6 @@ fn out_dir(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
-}
-
-/// A copy of a scenario of `scenarios/` shortened to `duration_s`, without the timeline events
-/// after it.
-fn shortened(file: &str, duration_s: f64, dir: &Path) -> String {
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("scenarios")
-            .join(file),
-    )
-    .unwrap();
-    // Plain text edits (the root package has no TOML dev-dependency): the duration line, and
-    // the `[[timeline]]` blocks past the new end.
-    let (head, events) = text.split_at(text.find("[[timeline]]").unwrap_or(text.len()));
-    let mut out: String = head
-        .lines()
-        .map(|l| {
-            if l.trim_start().starts_with("duration_s") {
-                format!("duration_s = {duration_s:?}\n")
-            } else {
-                format!("{l}\n")
-            }
-        })
-        .collect();
-    assert!(out.contains(&format!("duration_s = {duration_s:?}")));
-    for block in events
-        .split("[[timeline]]")
-        .filter(|b| !b.trim().is_empty())
-    {
-        let t_s: f64 = block
-            .lines()
-            .find_map(|l| l.trim().strip_prefix("t_s = "))
-            .and_then(|v| v.parse().ok())
-            .expect("every timeline event has t_s");
-        if t_s <= duration_s {
-            out.push_str("[[timeline]]");
-            out.push_str(block);
-        }
-    }
-    let path = dir.join(file);
-    std::fs::write(&path, out).unwrap();
-    path.to_string_lossy().to_string()
 }
 
 fn same_files(a: &Path, b: &Path, what: &str) {

@@ -52,6 +52,13 @@ pub struct RunArgs {
     /// of this executable. See docs/bus-protocol.md.
     #[arg(long = "wheel-exec", value_name = "NAME=CMD")]
     wheel_exec: Vec<String>,
+    /// Serve the run live to the Foxglove app on `HOST:PORT` (alone: 127.0.0.1:8765, the app's
+    /// default; port 0: one the system chooses, printed on stderr): the views and, to the clients
+    /// that subscribe, the bus channels, as they are recorded. Results and recording are the
+    /// same with or without it; a slow client loses messages, never slows the run. Put the
+    /// scenario before it (or write `--foxglove=HOST:PORT`).
+    #[arg(long, value_name = "HOST:PORT", num_args = 0..=1, default_missing_value = adcs_live::DEFAULT_ADDR)]
+    foxglove: Option<String>,
 }
 
 /// The `--wheel-exec NAME=CMD` pairs, checked against the scenario's wheels.
@@ -220,6 +227,7 @@ fn run_inproc(
     scenario: &Scenario,
     out: &Path,
     speed: Option<f64>,
+    foxglove: Option<&str>,
 ) -> Result<Outcome, Failure> {
     let stop = Arc::new(AtomicBool::new(false));
     {
@@ -232,6 +240,10 @@ fn run_inproc(
     let mcap_path = out.join("run.mcap");
     let mut recorder =
         Recorder::create_for_run(&mcap_path, scenario, name, text).map_err(Failure::Run)?;
+    if let Some(live) = foxglove.and_then(|addr| adcs_live::LiveServer::start_or_warn("adcs", addr))
+    {
+        recorder.set_live(Box::new(live));
+    }
     let start = Instant::now();
     let result = {
         let mut progress = Progress {
@@ -285,13 +297,27 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         PathBuf::from("runs").join(format!("{stem}-seed{}", scenario.simulation.seed))
     });
     let wheel_exec = wheel_execs(args, &scenario)?;
+    if let Some(addr) = &args.foxglove {
+        adcs_live::parse_addr(addr).map_err(|e| {
+            Failure::Input(format!(
+                "{e}; to give the scenario after the flag, write --foxglove=HOST:PORT"
+            ))
+        })?;
+    }
     std::fs::create_dir_all(&out).map_err(|e| Failure::Run(format!("{}: {e}", out.display())))?;
     // One run at a time per output directory (held by the ipc nodes too, see `out_lock`).
     let lock = out_lock::OutLock::acquire(&out)?;
     out_lock::remove_stale_metrics(&out);
 
     let outcome = match args.transport {
-        Transport::Inproc => run_inproc(&name, &text, &scenario, &out, speed)?,
+        Transport::Inproc => run_inproc(
+            &name,
+            &text,
+            &scenario,
+            &out,
+            speed,
+            args.foxglove.as_deref(),
+        )?,
         Transport::Ipc => ipc::run_ipc(&ipc::Launch {
             name: &name,
             text: &text,
@@ -302,6 +328,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             watchdog: args.watchdog,
             lock_fd: lock.raw_fd(),
             wheel_exec,
+            foxglove: args.foxglove.as_deref(),
         })
         .map(|o| Outcome {
             metrics: o.metrics,
@@ -523,6 +550,8 @@ mod ipc {
         pub lock_fd: std::os::fd::RawFd,
         /// `--wheel-exec`: wheel name → command replacing `adcs-wheel`.
         pub wheel_exec: std::collections::BTreeMap<String, String>,
+        /// `--foxglove`: the recorder serves the live view there.
+        pub foxglove: Option<&'a str>,
     }
 
     /// The launcher's result.
@@ -1330,18 +1359,18 @@ mod ipc {
         metrics_path: &Path,
     ) -> Result<(), String> {
         let s = l.scenario;
-        children.spawn(
-            "adcs-recorder",
-            common::RECORDER,
-            &[
-                "--mcap".to_string(),
-                l.out.join("run.mcap").display().to_string(),
-                "--metrics".to_string(),
-                metrics_path.display().to_string(),
-                "--label".to_string(),
-                l.name.to_string(),
-            ],
-        )?;
+        let mut recorder_args = vec![
+            "--mcap".to_string(),
+            l.out.join("run.mcap").display().to_string(),
+            "--metrics".to_string(),
+            metrics_path.display().to_string(),
+            "--label".to_string(),
+            l.name.to_string(),
+        ];
+        if let Some(addr) = l.foxglove {
+            recorder_args.extend(["--foxglove".to_string(), addr.to_string()]);
+        }
+        children.spawn("adcs-recorder", common::RECORDER, &recorder_args)?;
         let mut plant_extra = Vec::new();
         if let Some(f) = l.speed {
             plant_extra.extend(["--speed".to_string(), f.to_string()]);

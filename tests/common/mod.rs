@@ -47,3 +47,45 @@ pub fn scenario(file: &str) -> String {
         .to_string_lossy()
         .to_string()
 }
+
+/// A copy of a scenario of `scenarios/` shortened to `duration_s`, without the timeline events
+/// after it.
+pub fn shortened(file: &str, duration_s: f64, dir: &Path) -> String {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios")
+            .join(file),
+    )
+    .unwrap();
+    // Plain text edits (the root package has no TOML dev-dependency): the duration line, and
+    // the `[[timeline]]` blocks past the new end.
+    let (head, events) = text.split_at(text.find("[[timeline]]").unwrap_or(text.len()));
+    let mut out: String = head
+        .lines()
+        .map(|l| {
+            if l.trim_start().starts_with("duration_s") {
+                format!("duration_s = {duration_s:?}\n")
+            } else {
+                format!("{l}\n")
+            }
+        })
+        .collect();
+    assert!(out.contains(&format!("duration_s = {duration_s:?}")));
+    for block in events
+        .split("[[timeline]]")
+        .filter(|b| !b.trim().is_empty())
+    {
+        let t_s: f64 = block
+            .lines()
+            .find_map(|l| l.trim().strip_prefix("t_s = "))
+            .and_then(|v| v.parse().ok())
+            .expect("every timeline event has t_s");
+        if t_s <= duration_s {
+            out.push_str("[[timeline]]");
+            out.push_str(block);
+        }
+    }
+    let path = dir.join(file);
+    std::fs::write(&path, out).unwrap();
+    path.to_string_lossy().to_string()
+}

@@ -129,8 +129,33 @@ impl RecordingSpec {
     }
 }
 
+/// Where a recorder also sends what it writes, as it writes it: the live view of
+/// `adcs run --foxglove` (crate `adcs-live`). It sees every schema, channel and message of the
+/// file, with the same bytes and times, so a live client sees what a reader of the file sees.
+///
+/// It must not block nor fail: the recording and the run go on whatever a live client does.
+/// Nothing it does can change the file (it only reads what the recorder wrote).
+pub trait LiveSink: Send {
+    /// A schema of the file, registered once before any channel using it.
+    fn add_schema(&mut self, id: u16, name: &str, encoding: &str, data: &[u8]);
+    /// A channel of the file (its MCAP id), on schema `schema_id`, registered once before its
+    /// first message.
+    fn add_channel(
+        &mut self,
+        id: u16,
+        schema_id: u16,
+        topic: &str,
+        message_encoding: &str,
+        metadata: &BTreeMap<String, String>,
+    );
+    /// One message of channel `channel_id` at `log_time_ns` (Unix nanoseconds, simulated time).
+    fn publish(&mut self, channel_id: u16, log_time_ns: u64, data: &[u8]);
+}
+
 /// Writes a run to MCAP.
 pub struct Recorder {
+    /// The live view, if any: fed everything written (see [`LiveSink`]).
+    live: Option<Box<dyn LiveSink>>,
     writer: mcap::Writer<BufWriter<File>>,
     /// Topic → (channel id, sequence counter), in topic order.
     channels: BTreeMap<String, (u16, u32)>,
@@ -202,6 +227,7 @@ impl Recorder {
             })
             .map_err(|e| format!("{}: {e}", path.display()))?;
         Ok(Self {
+            live: None,
             writer,
             channels: BTreeMap::new(),
             schemas: BTreeMap::new(),
@@ -291,6 +317,12 @@ impl Recorder {
         Ok(recorder)
     }
 
+    /// Sends everything written from now on to `live` as well (see [`LiveSink`]). Set it before
+    /// the first step: the channels written before are not announced to it.
+    pub fn set_live(&mut self, live: Box<dyn LiveSink>) {
+        self.live = Some(live);
+    }
+
     /// Writes the JSON view in `self.view` on `topic` with the schema `schema_name` (a Foxglove
     /// well-known type or an `adcs.*` one).
     fn write_view(
@@ -350,11 +382,15 @@ impl Recorder {
         let schema_id = match self.schemas.get(schema_name) {
             Some(id) => *id,
             None => {
+                let schema = schema();
                 let id = self
                     .writer
-                    .add_schema(schema_name, schema_encoding, &schema())
+                    .add_schema(schema_name, schema_encoding, &schema)
                     .map_err(|e| e.to_string())?;
                 self.schemas.insert(schema_name, id);
+                if let Some(live) = &mut self.live {
+                    live.add_schema(id, schema_name, schema_encoding, &schema);
+                }
                 id
             }
         };
@@ -364,15 +400,22 @@ impl Recorder {
                 (*id, *seq)
             }
             None => {
+                let meta = channel_meta();
                 let id = self
                     .writer
-                    .add_channel(schema_id, topic, message_encoding, &channel_meta())
+                    .add_channel(schema_id, topic, message_encoding, &meta)
                     .map_err(|e| e.to_string())?;
                 self.channels.insert(topic.to_string(), (id, 0));
+                if let Some(live) = &mut self.live {
+                    live.add_channel(id, schema_id, topic, message_encoding, &meta);
+                }
                 (id, 0)
             }
         };
         let time = self.start_unix_ns.saturating_add_signed(t_ns);
+        if let Some(live) = &mut self.live {
+            live.publish(channel_id, time, data);
+        }
         self.writer
             .write_to_known_channel(
                 &mcap::records::MessageHeader {

@@ -15,6 +15,11 @@
 //! overflow and no start-up barrier, where a monitor (`examples/python/monitor.py`), a plotter
 //! or a ground-station bridge reads a live run without ever holding it back. Best effort: a tap
 //! that cannot be opened or sent on is reported once and dropped; the recording goes on.
+//!
+//! # Live view
+//! With `--foxglove HOST:PORT` (given by `adcs run --foxglove`) the recorder also serves what it
+//! records to the Foxglove app (`adcs_live`): the views are made here, where every step passes
+//! in both transports' form, so the ipc run serves what the in-process one does.
 
 use adcs_bus::{BusError, BusNode, Publisher, Subscriber, ZeroCopySend};
 use adcs_messages::{
@@ -53,6 +58,10 @@ pub struct Args {
     /// Scenario name recorded in the MCAP metadata.
     #[arg(long)]
     label: String,
+    /// Serve what is recorded to the Foxglove app on `HOST:PORT` while the run goes
+    /// (`adcs run --foxglove`; see `adcs_live`).
+    #[arg(long, value_name = "HOST:PORT")]
+    foxglove: Option<String>,
 }
 
 /// Entry point of `adcs-recorder`.
@@ -67,12 +76,21 @@ pub fn main() -> ExitCode {
 /// # Errors
 /// Bus, scenario or file failures.
 pub fn run(args: &Args) -> Result<(), NodeError> {
+    // Before the bus: binding takes milliseconds that must not fall between the start-up
+    // barriers and step 0 (see the taps in `record`).
+    let live = args
+        .foxglove
+        .as_deref()
+        .and_then(|addr| adcs_live::LiveServer::start_or_warn("adcs-recorder", addr));
     let (run, scenario) = common::open(&args.node)?;
     // The scenario text again (`open` parsed it): recorded so `adcs replay` can rebuild the nodes.
     let text = std::fs::read_to_string(&args.node.scenario)
         .map_err(|e| NodeError::Scenario(format!("{}: {e}", args.node.scenario.display())))?;
     let mut recorder = Recorder::create_for_run(&args.mcap, &scenario, &args.label, &text)
         .map_err(NodeError::Output)?;
+    if let Some(live) = live {
+        recorder.set_live(Box::new(live));
+    }
     let metrics_err =
         |e: std::io::Error| NodeError::Output(format!("{}: {e}", args.metrics.display()));
     let mut metrics_file =
