@@ -79,9 +79,9 @@ fn start_live(scenario: &str, out: &Path, transport: &str) -> (std::process::Chi
     (child, url)
 }
 
-/// Connects, subscribes to `wanted` once they are advertised and collects until every wanted
-/// topic has `at_least` messages (or the server closes).
-fn watch(url: &str, wanted: &[&str], at_least: usize) -> Seen {
+/// Connects, subscribes to the `wanted` topics once they are advertised and collects until each
+/// has its number of messages (or the server closes).
+fn watch(url: &str, wanted: &[(&str, usize)]) -> Seen {
     let host_port = url.trim_start_matches("ws://");
     let stream = TcpStream::connect(host_port).expect("connects on loopback");
     stream
@@ -101,11 +101,9 @@ fn watch(url: &str, wanted: &[&str], at_least: usize) -> Seen {
     let mut subscriptions: BTreeMap<u32, String> = BTreeMap::new();
     let deadline = Instant::now() + Duration::from_secs(180);
     while Instant::now() < deadline {
-        let done = wanted.iter().all(|t| {
-            seen.messages
-                .get(*t)
-                .is_some_and(|m| m.len() >= at_least)
-        });
+        let done = wanted
+            .iter()
+            .all(|(t, n)| seen.messages.get(*t).is_some_and(|m| m.len() >= *n));
         if done {
             break;
         }
@@ -130,7 +128,7 @@ fn watch(url: &str, wanted: &[&str], at_least: usize) -> Seen {
                         encoding: c["encoding"].as_str().unwrap_or_default().into(),
                         schema_name: c["schemaName"].as_str().unwrap_or_default().into(),
                     };
-                    if wanted.contains(&topic.as_str()) {
+                    if wanted.iter().any(|(t, _)| *t == topic) {
                         let sub = subscriptions.len() as u32 + 1;
                         subscriptions.insert(sub, topic.clone());
                         new.push(serde_json::json!({"id": sub, "channelId": a.id}));
@@ -180,8 +178,9 @@ fn live_view_of(transport: &str) {
     let scenario = shortened("roll30.toml", RUN_S, &dir);
     let live_out = dir.join("live");
     let (mut child, url) = start_live(&scenario, &live_out, transport);
-    let wanted = ["/views/plot", "/views/scene", "/truth"];
-    let seen = watch(&url, &wanted, 3);
+    // The scene is written once in this run (step 0, no membership change): it comes latched.
+    let wanted = [("/views/plot", 3), ("/views/scene", 1), ("/truth", 3)];
+    let seen = watch(&url, &wanted);
     let status = child.wait().unwrap();
     assert!(status.success(), "adcs run --foxglove: {status}");
 
@@ -206,9 +205,9 @@ fn live_view_of(transport: &str) {
     }
     // Received: each subscribed channel, the same bytes at the same times as the recording.
     let mcap_path = live_out.join("run.mcap");
-    for topic in wanted {
+    for (topic, n) in wanted {
         let got = seen.messages.get(topic).map_or(&[][..], Vec::as_slice);
-        assert!(got.len() >= 3, "{topic}: {} messages received", got.len());
+        assert!(got.len() >= n, "{topic}: {} messages received", got.len());
         let file = recorded(&mcap_path, topic);
         for (time, data) in got {
             assert_eq!(

@@ -931,6 +931,98 @@ mod tests {
         }
     }
 
+    /// Every key of `ours` is in `typed` with the same value, recursively: `typed` is `ours`
+    /// read into an SDK type and written back, so a key the SDK type does not have (a typo, a
+    /// field Foxglove does not know) or a value it reads differently shows here.
+    fn subset_of(ours: &Value, typed: &Value, at: &str) {
+        match (ours, typed) {
+            (Value::Object(a), Value::Object(b)) => {
+                for (k, v) in a {
+                    let there = b
+                        .get(k)
+                        .unwrap_or_else(|| panic!("{at}.{k}: not a field of the SDK type"));
+                    subset_of(v, there, &format!("{at}.{k}"));
+                }
+            }
+            (Value::Array(a), Value::Array(b)) => {
+                assert_eq!(a.len(), b.len(), "{at}");
+                for (i, (x, y)) in a.iter().zip(b).enumerate() {
+                    subset_of(x, y, &format!("{at}[{i}]"));
+                }
+            }
+            (Value::Number(x), Value::Number(y)) => {
+                assert_eq!(x.as_f64(), y.as_f64(), "{at}");
+            }
+            // An enumeration the SDK writes by name (`position_covariance_type`: 0 = UNKNOWN).
+            (Value::Number(x), Value::String(name)) => {
+                assert_eq!((x.as_u64(), name.as_str()), (Some(0), "UNKNOWN"), "{at}");
+            }
+            _ => assert_eq!(ours, typed, "{at}"),
+        }
+    }
+
+    /// The views read as the Foxglove SDK's typed schemas (`foxglove::messages`, the types of
+    /// `@foxglove/schemas`) and keep every field and value.
+    #[test]
+    fn views_read_as_the_foxglove_sdk_typed_schemas() {
+        fn check<T: serde::de::DeserializeOwned + serde::Serialize>(bytes: &[u8], what: &str) {
+            let ours = parse(bytes);
+            let typed: T = serde_json::from_slice(bytes)
+                .unwrap_or_else(|e| panic!("{what} is not a valid SDK message: {e}"));
+            let back = serde_json::to_value(&typed).unwrap();
+            subset_of(&ours, &back, what);
+        }
+        let (r, v) = orbit();
+        let q = lvlh_attitude(&r, &v, 0.2);
+        let truth = Truth {
+            r_gci_m: r.into(),
+            v_gci_m_s: v.into(),
+            q_true_bi: adcs_attitude::to_thesis(&q),
+            ..Default::default()
+        };
+        let attitude = AttitudeBus {
+            q_est_bi: adcs_attitude::to_thesis(&q),
+            valid: AttitudeBus::VALID_ESTIMATE,
+            ..Default::default()
+        };
+        let status = [adcs_messages::WheelStatus {
+            wheel_id: 2,
+            axis_b: [0.0, 0.6, 0.8],
+            ..Default::default()
+        }];
+        let m = StepMessages {
+            step: 0,
+            sensors: &SensorFrame::default(),
+            truth: &truth,
+            attitude: &attitude,
+            modes: &ModeState::default(),
+            wheel_telemetry: &[],
+            wheel_commands: &[],
+            wheel_status: &status,
+            dipole: &DipoleCommand::default(),
+            membership: &[],
+        };
+        let unix = 1_562_846_400_123_456_789u64;
+        let mut out = Vec::new();
+        assert!(frame_transforms(&mut out, &m, unix));
+        check::<foxglove::messages::FrameTransforms>(&out, "FrameTransforms");
+        let ctx = ViewContext {
+            wheel_names: vec![(2, "rw\"2".into())],
+            ..Default::default()
+        };
+        for on in [true, false] {
+            out.clear();
+            scene(&mut out, &ctx, 0, unix, &[(2, [0.0, 0.6, 0.8], on)]);
+            check::<foxglove::messages::SceneUpdate>(&out, "SceneUpdate");
+        }
+        out.clear();
+        ground_track(&mut out, &r, unix);
+        check::<foxglove::messages::LocationFix>(&out, "LocationFix (ground track)");
+        out.clear();
+        assert!(sar_target(&mut out, &r, &q, unix));
+        check::<foxglove::messages::LocationFix>(&out, "LocationFix (SAR target)");
+    }
+
     #[test]
     fn view_values_keep_seven_significant_digits() {
         assert_eq!(round_sig(0.123_456_789_1), 0.123_456_8);
