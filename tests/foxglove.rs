@@ -67,7 +67,10 @@ fn start_live(scenario: &str, out: &Path, transport: &str) -> (std::process::Chi
     std::thread::spawn(move || {
         for line in BufReader::new(stderr).lines().map_while(Result::ok) {
             if let Some(i) = line.find("ws://") {
-                let url: String = line[i..].chars().take_while(|c| !c.is_whitespace()).collect();
+                let url: String = line[i..]
+                    .chars()
+                    .take_while(|c| !c.is_whitespace())
+                    .collect();
                 let _ = tx.send(url);
             }
             eprintln!("[adcs] {line}");
@@ -201,7 +204,10 @@ fn live_view_of(transport: &str) {
             .channels
             .get(topic)
             .unwrap_or_else(|| panic!("{topic} not advertised: {:?}", seen.channels.keys()));
-        assert_eq!((a.encoding.as_str(), a.schema_name.as_str()), (encoding, schema));
+        assert_eq!(
+            (a.encoding.as_str(), a.schema_name.as_str()),
+            (encoding, schema)
+        );
     }
     // Received: each subscribed channel, the same bytes at the same times as the recording.
     let mcap_path = live_out.join("run.mcap");
@@ -217,12 +223,15 @@ fn live_view_of(transport: &str) {
             );
         }
     }
-    let plot: serde_json::Value = serde_json::from_slice(&seen.messages["/views/plot"][0].1).unwrap();
+    let plot: serde_json::Value =
+        serde_json::from_slice(&seen.messages["/views/plot"][0].1).unwrap();
     assert!(plot["t_s"].as_f64().is_some(), "{plot}");
     // The scene is written at step 0, before any client can subscribe: it came latched.
     let first_scene = *recorded(&mcap_path, "/views/scene").keys().next().unwrap();
     assert!(
-        seen.messages["/views/scene"].iter().any(|(t, _)| *t == first_scene),
+        seen.messages["/views/scene"]
+            .iter()
+            .any(|(t, _)| *t == first_scene),
         "the scene of step 0 is sent to a client that subscribes later"
     );
     // Unsubscribed channels were not sent (a message of one would have failed above).
@@ -243,7 +252,11 @@ fn live_view_of(transport: &str) {
         let a = std::fs::read(live_out.join(file)).unwrap();
         let b = std::fs::read(plain_out.join(file)).unwrap();
         assert!(!a.is_empty());
-        assert!(a == b, "{file} differs with --foxglove\n{}", describe(&args, &out));
+        assert!(
+            a == b,
+            "{file} differs with --foxglove\n{}",
+            describe(&args, &out)
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -269,7 +282,10 @@ fn a_bad_address_is_refused_and_a_busy_port_does_not_fail_the_run() {
     let out = common::adcs(&args);
     assert_eq!(out.status.code(), Some(2), "{}", describe(&args, &out));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("expected HOST:PORT") && err.contains("--foxglove="), "{err}");
+    assert!(
+        err.contains("expected HOST:PORT") && err.contains("--foxglove="),
+        "{err}"
+    );
 
     let busy = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let addr = busy.local_addr().unwrap().to_string();
@@ -277,6 +293,9 @@ fn a_bad_address_is_refused_and_a_busy_port_does_not_fail_the_run() {
     let args = ["run", &scenario, "--out", &out_path, "--foxglove", &addr];
     let out = run(&args);
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("warning: no live view") && err.contains(&addr), "{err}");
+    assert!(
+        err.contains("warning: no live view") && err.contains(&addr),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -33,8 +33,8 @@ use adcs_runtime::recorder::LiveSink;
 use foxglove::websocket::{ChannelView, Client, ServerListener};
 use foxglove::{Context, PartialMetadata, RawChannel, Schema, WebSocketServerHandle};
 use std::collections::BTreeMap;
-use std::sync::{Arc, Mutex};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
 /// Where `--foxglove` without an address listens: the Foxglove app's default for a local
 /// WebSocket connection.

@@ -953,12 +953,21 @@ mod tests {
             (Value::Number(x), Value::Number(y)) => {
                 assert_eq!(x.as_f64(), y.as_f64(), "{at}");
             }
-            // An enumeration the SDK writes by name (`position_covariance_type`: 0 = UNKNOWN).
+            // An enumeration: a number in Foxglove's JSON schemas, its name in the SDK's serde.
             (Value::Number(x), Value::String(name)) => {
-                assert_eq!((x.as_u64(), name.as_str()), (Some(0), "UNKNOWN"), "{at}");
+                assert_eq!(covariance_type_name(x), Some(name.as_str()), "{at}");
             }
             _ => assert_eq!(ours, typed, "{at}"),
         }
+    }
+
+    /// The SDK's name of a `LocationFix.position_covariance_type` number.
+    fn covariance_type_name(x: &serde_json::Number) -> Option<&'static str> {
+        use foxglove::messages::location_fix::PositionCovarianceType;
+        let n = i32::try_from(x.as_i64()?).ok()?;
+        PositionCovarianceType::try_from(n)
+            .ok()
+            .map(|t| t.as_str_name())
     }
 
     /// The views read as the Foxglove SDK's typed schemas (`foxglove::messages`, the types of
@@ -967,7 +976,21 @@ mod tests {
     fn views_read_as_the_foxglove_sdk_typed_schemas() {
         fn check<T: serde::de::DeserializeOwned + serde::Serialize>(bytes: &[u8], what: &str) {
             let ours = parse(bytes);
-            let typed: T = serde_json::from_slice(bytes)
+            // Foxglove's JSON schemas give enumerations as numbers, the SDK's serde by name.
+            let mut named = ours.clone();
+            if let Some(n) = named
+                .get("position_covariance_type")
+                .and_then(Value::as_number)
+            {
+                let name = covariance_type_name(n).expect("a known covariance type");
+                named["position_covariance_type"] = Value::from(name);
+                // `metadata`, added to LocationFix after these views were written, is optional
+                // for Foxglove (an absent list is empty); the SDK's serde wants it present.
+                if named.get("metadata").is_none() {
+                    named["metadata"] = Value::Array(Vec::new());
+                }
+            }
+            let typed: T = serde_json::from_value(named)
                 .unwrap_or_else(|e| panic!("{what} is not a valid SDK message: {e}"));
             let back = serde_json::to_value(&typed).unwrap();
             subset_of(&ours, &back, what);
