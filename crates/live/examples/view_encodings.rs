@@ -20,7 +20,16 @@ fn typed(schema: &str, json: &[u8]) -> Result<Option<(Vec<u8>, foxglove::Schema)
     fn enc<T: Encode + serde::de::DeserializeOwned>(
         json: &[u8],
     ) -> Result<Option<(Vec<u8>, foxglove::Schema)>, String> {
-        let msg: T = serde_json::from_slice(json).map_err(|e| e.to_string())?;
+        let mut v: serde_json::Value = serde_json::from_slice(json).map_err(|e| e.to_string())?;
+        // Foxglove's JSON gives the covariance type as a number (0 here), the SDK's serde by
+        // name; `metadata` is optional for Foxglove, required by the SDK's serde.
+        if v.get("position_covariance_type").is_some() {
+            v["position_covariance_type"] = "UNKNOWN".into();
+            if v.get("metadata").is_none() {
+                v["metadata"] = serde_json::Value::Array(Vec::new());
+            }
+        }
+        let msg: T = serde_json::from_value(v).map_err(|e| e.to_string())?;
         let mut buf = Vec::new();
         msg.encode(&mut buf).map_err(|e| e.to_string())?;
         Ok(Some((buf, T::get_schema().ok_or("no schema")?)))

@@ -11,7 +11,17 @@
 //! | `/views/plot` | `adcs.PlotValues` (`jsonschema`) | Euler angles in LVLH and the Euler pointing and estimation errors in degrees (1-2-3, eq. 141), error angles, wheel momenta (each rotor and the body sum Σ hₗ aₗ), ε, the main mode and sub-machine states |
 //!
 //! Foxglove recognises a well-known schema by its name with `jsonschema` encoding; the schema
-//! texts here list the fields Foxglove's documentation gives for each type (checked in a test).
+//! texts here list the fields Foxglove's documentation gives for each type (checked in a test),
+//! and a test reads every view into the Foxglove SDK's typed message (`foxglove::messages`).
+//!
+//! # JSON, not the SDK's protobuf
+//! Measured with `crates/live/examples/view_encodings.rs` (the same recording rewritten with the
+//! recorder's options, `tf`, `scene` and the location fixes as the SDK's protobuf messages):
+//! mission (default recording) 16 386 140 B in JSON, 16 650 464 B in protobuf (+1.6 %; the
+//! views 29.0 MB → 15.1 MB before compression); roll30 1 311 629 B → 1 313 954 B (+0.2 %).
+//! Values rounded to [`VIEW_DIGITS`] digits compress better as text than as 8-byte doubles, so
+//! the recording would grow, and every reader of views (report, export, the Python reader)
+//! would need protobuf. The views stay JSON; the live view serves the same bytes.
 //! Views are written every [`VIEW_PERIOD_S`] of simulated time by default (the raw bus messages
 //! stay at every step): enough to watch a manoeuvre. Runs longer than [`LONG_RUN_S`] write them
 //! every [`LONG_RUN_VIEW_PERIOD_S`] (`[recording] view_period_s` chooses any period): they are
