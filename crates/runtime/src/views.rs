@@ -11,7 +11,17 @@
 //! | `/views/plot` | `adcs.PlotValues` (`jsonschema`) | Euler angles in LVLH and the Euler pointing and estimation errors in degrees (1-2-3, eq. 141), error angles, wheel momenta (each rotor and the body sum Σ hₗ aₗ), ε, the main mode and sub-machine states |
 //!
 //! Foxglove recognises a well-known schema by its name with `jsonschema` encoding; the schema
-//! texts here list the fields Foxglove's documentation gives for each type (checked in a test).
+//! texts here list the fields Foxglove's documentation gives for each type (checked in a test),
+//! and a test reads every view into the Foxglove SDK's typed message (`foxglove::messages`).
+//!
+//! # JSON, not the SDK's protobuf
+//! Measured with `crates/live/examples/view_encodings.rs` (the same recording rewritten with the
+//! recorder's options, `tf`, `scene` and the location fixes as the SDK's protobuf messages):
+//! mission (default recording) 16 386 140 B in JSON, 16 650 464 B in protobuf (+1.6 %; the
+//! views 29.0 MB → 15.1 MB before compression); roll30 1 311 629 B → 1 313 954 B (+0.2 %).
+//! Values rounded to [`VIEW_DIGITS`] digits compress better as text than as 8-byte doubles, so
+//! the recording would grow, and every reader of views (report, export, the Python reader)
+//! would need protobuf. The views stay JSON; the live view serves the same bytes.
 //! Views are written every [`VIEW_PERIOD_S`] of simulated time by default (the raw bus messages
 //! stay at every step): enough to watch a manoeuvre. Runs longer than [`LONG_RUN_S`] write them
 //! every [`LONG_RUN_VIEW_PERIOD_S`] (`[recording] view_period_s` chooses any period): they are
@@ -929,6 +939,121 @@ mod tests {
         for k in keys(&p) {
             assert!(plot_values_schema()["properties"].get(&k).is_some(), "{k}");
         }
+    }
+
+    /// Every key of `ours` is in `typed` with the same value, recursively: `typed` is `ours`
+    /// read into an SDK type and written back, so a key the SDK type does not have (a typo, a
+    /// field Foxglove does not know) or a value it reads differently shows here.
+    fn subset_of(ours: &Value, typed: &Value, at: &str) {
+        match (ours, typed) {
+            (Value::Object(a), Value::Object(b)) => {
+                for (k, v) in a {
+                    let there = b
+                        .get(k)
+                        .unwrap_or_else(|| panic!("{at}.{k}: not a field of the SDK type"));
+                    subset_of(v, there, &format!("{at}.{k}"));
+                }
+            }
+            (Value::Array(a), Value::Array(b)) => {
+                assert_eq!(a.len(), b.len(), "{at}");
+                for (i, (x, y)) in a.iter().zip(b).enumerate() {
+                    subset_of(x, y, &format!("{at}[{i}]"));
+                }
+            }
+            (Value::Number(x), Value::Number(y)) => {
+                assert_eq!(x.as_f64(), y.as_f64(), "{at}");
+            }
+            // An enumeration: a number in Foxglove's JSON schemas, its name in the SDK's serde.
+            (Value::Number(x), Value::String(name)) => {
+                assert_eq!(covariance_type_name(x), Some(name.as_str()), "{at}");
+            }
+            _ => assert_eq!(ours, typed, "{at}"),
+        }
+    }
+
+    /// The SDK's name of a `LocationFix.position_covariance_type` number.
+    fn covariance_type_name(x: &serde_json::Number) -> Option<&'static str> {
+        use foxglove::messages::location_fix::PositionCovarianceType;
+        let n = i32::try_from(x.as_i64()?).ok()?;
+        PositionCovarianceType::try_from(n)
+            .ok()
+            .map(|t| t.as_str_name())
+    }
+
+    /// The views read as the Foxglove SDK's typed schemas (`foxglove::messages`, the types of
+    /// `@foxglove/schemas`) and keep every field and value.
+    #[test]
+    fn views_read_as_the_foxglove_sdk_typed_schemas() {
+        fn check<T: serde::de::DeserializeOwned + serde::Serialize>(bytes: &[u8], what: &str) {
+            let ours = parse(bytes);
+            // Foxglove's JSON schemas give enumerations as numbers, the SDK's serde by name.
+            let mut named = ours.clone();
+            if let Some(n) = named
+                .get("position_covariance_type")
+                .and_then(Value::as_number)
+            {
+                let name = covariance_type_name(n).expect("a known covariance type");
+                named["position_covariance_type"] = Value::from(name);
+                // `metadata`, added to LocationFix after these views were written, is optional
+                // for Foxglove (an absent list is empty); the SDK's serde wants it present.
+                if named.get("metadata").is_none() {
+                    named["metadata"] = Value::Array(Vec::new());
+                }
+            }
+            let typed: T = serde_json::from_value(named)
+                .unwrap_or_else(|e| panic!("{what} is not a valid SDK message: {e}"));
+            let back = serde_json::to_value(&typed).unwrap();
+            subset_of(&ours, &back, what);
+        }
+        let (r, v) = orbit();
+        let q = lvlh_attitude(&r, &v, 0.2);
+        let truth = Truth {
+            r_gci_m: r.into(),
+            v_gci_m_s: v.into(),
+            q_true_bi: adcs_attitude::to_thesis(&q),
+            ..Default::default()
+        };
+        let attitude = AttitudeBus {
+            q_est_bi: adcs_attitude::to_thesis(&q),
+            valid: AttitudeBus::VALID_ESTIMATE,
+            ..Default::default()
+        };
+        let status = [adcs_messages::WheelStatus {
+            wheel_id: 2,
+            axis_b: [0.0, 0.6, 0.8],
+            ..Default::default()
+        }];
+        let m = StepMessages {
+            step: 0,
+            sensors: &SensorFrame::default(),
+            truth: &truth,
+            attitude: &attitude,
+            modes: &ModeState::default(),
+            wheel_telemetry: &[],
+            wheel_commands: &[],
+            wheel_status: &status,
+            dipole: &DipoleCommand::default(),
+            membership: &[],
+        };
+        let unix = 1_562_846_400_123_456_789u64;
+        let mut out = Vec::new();
+        assert!(frame_transforms(&mut out, &m, unix));
+        check::<foxglove::messages::FrameTransforms>(&out, "FrameTransforms");
+        let ctx = ViewContext {
+            wheel_names: vec![(2, "rw\"2".into())],
+            ..Default::default()
+        };
+        for on in [true, false] {
+            out.clear();
+            scene(&mut out, &ctx, 0, unix, &[(2, [0.0, 0.6, 0.8], on)]);
+            check::<foxglove::messages::SceneUpdate>(&out, "SceneUpdate");
+        }
+        out.clear();
+        ground_track(&mut out, &r, unix);
+        check::<foxglove::messages::LocationFix>(&out, "LocationFix (ground track)");
+        out.clear();
+        assert!(sar_target(&mut out, &r, &q, unix));
+        check::<foxglove::messages::LocationFix>(&out, "LocationFix (SAR target)");
     }
 
     #[test]
