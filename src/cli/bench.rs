@@ -62,6 +62,15 @@ pub struct BenchArgs {
     /// Do not run Basilisk even when its venv exists.
     #[arg(long)]
     no_basilisk: bool,
+    /// The python of a venv with Basilisk (PyPI bsk 2.12.1). Default: `VENV`/bin/python, else
+    /// the first of `BASILISK_BENCH_DIR`/.venv-bsk, `target/bsk-venv` of this build,
+    /// ./.venv-bsk, ../shared/bench/basilisk/.venv-bsk.
+    #[arg(long, value_name = "PYTHON")]
+    basilisk_python: Option<PathBuf>,
+    /// Basilisk's benchmark script (default: `BASILISK_BENCH_DIR`/rw_pd_scenario.py, else the
+    /// copy of bench/basilisk/rw_pd_scenario.py built into adcs).
+    #[arg(long, value_name = "SCRIPT")]
+    basilisk_script: Option<PathBuf>,
     /// Do not run the ipc transport (and the chain).
     #[arg(long)]
     no_ipc: bool,
@@ -279,17 +288,128 @@ fn engine_only(case: &Case) -> Result<(u64, f64, f64), Failure> {
     Ok((steps, start.elapsed().as_secs_f64(), process_cpu_s() - cpu0))
 }
 
-/// Where Basilisk's reference script and venv are: `BASILISK_BENCH_DIR` (default
-/// `../shared/bench/basilisk` beside the workspace) and `VENV` (default `DIR/.venv-bsk`).
-fn basilisk() -> Option<(PathBuf, PathBuf)> {
-    let dir = std::env::var_os("BASILISK_BENCH_DIR").map_or_else(
-        || Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/bench/basilisk"),
-        PathBuf::from,
-    );
-    let venv = std::env::var_os("VENV").map_or_else(|| dir.join(".venv-bsk"), PathBuf::from);
-    let python = venv.join("bin/python");
-    let script = dir.join("rw_pd_scenario.py");
-    (python.is_file() && script.is_file()).then_some((python, script))
+/// Basilisk's reference script (`bench/basilisk/rw_pd_scenario.py`), embedded so that `adcs
+/// bench` runs it from any build directory; written to the bench's work directory when used.
+const BASILISK_SCRIPT: &str = include_str!("../../bench/basilisk/rw_pd_scenario.py");
+/// The script's file name in the work directory and in `BASILISK_BENCH_DIR`.
+const BASILISK_SCRIPT_NAME: &str = "rw_pd_scenario.py";
+
+/// Where a Basilisk interpreter and script come from (`--basilisk-python`, `--basilisk-script`,
+/// the environment and the places tried by default), kept apart from the process so that the
+/// search is testable.
+struct BasiliskSearch<'a> {
+    python_flag: Option<&'a Path>,
+    script_flag: Option<&'a Path>,
+    /// `VENV`: a venv with `bsk` installed.
+    venv: Option<PathBuf>,
+    /// `BASILISK_BENCH_DIR`: a directory with the script and, maybe, `.venv-bsk`.
+    bench_dir: Option<PathBuf>,
+    /// The running `adcs` (its build directory holds `target/bsk-venv` two levels up).
+    exe: &'a Path,
+    /// The current directory (`.venv-bsk` and `../shared/bench/basilisk/.venv-bsk` below it).
+    cwd: &'a Path,
+}
+
+/// The Basilisk to run: its interpreter, and its script (`None`: the embedded copy).
+#[derive(Debug, PartialEq)]
+struct BasiliskFound {
+    python: PathBuf,
+    script: Option<PathBuf>,
+}
+
+impl BasiliskSearch<'_> {
+    /// Venvs tried in order when neither `--basilisk-python` nor `VENV` names one.
+    fn default_venvs(&self) -> Vec<PathBuf> {
+        let mut v = Vec::new();
+        if let Some(d) = &self.bench_dir {
+            v.push(d.join(".venv-bsk"));
+        }
+        // `target/release/adcs` → `target/bsk-venv` (where docs/benchmarks put it).
+        if let Some(target) = self.exe.parent().and_then(Path::parent) {
+            v.push(target.join("bsk-venv"));
+        }
+        v.push(self.cwd.join(".venv-bsk"));
+        v.push(self.cwd.join("../shared/bench/basilisk/.venv-bsk"));
+        v.push(Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/bench/basilisk/.venv-bsk"));
+        v
+    }
+
+    /// `Ok(None)`: no Basilisk anywhere tried (the bench runs without it). An explicit flag or
+    /// `VENV` that names nothing usable is an input error, not a silent skip.
+    fn find(&self) -> Result<Option<BasiliskFound>, Failure> {
+        let script = match (self.script_flag, &self.bench_dir) {
+            (Some(s), _) if s.is_file() => Some(s.to_path_buf()),
+            (Some(s), _) => {
+                return Err(Failure::Input(format!(
+                    "--basilisk-script {}: not a file; expected Basilisk's rw_pd_scenario.py",
+                    s.display()
+                )));
+            }
+            (None, Some(d)) if d.join(BASILISK_SCRIPT_NAME).is_file() => {
+                Some(d.join(BASILISK_SCRIPT_NAME))
+            }
+            (None, _) => None,
+        };
+        if let Some(p) = self.python_flag {
+            return if p.is_file() {
+                Ok(Some(BasiliskFound {
+                    python: p.to_path_buf(),
+                    script,
+                }))
+            } else {
+                Err(Failure::Input(format!(
+                    "--basilisk-python {}: not a file; expected the python of a venv with bsk \
+                     2.12.1 (e.g. target/bsk-venv/bin/python)",
+                    p.display()
+                )))
+            };
+        }
+        if let Some(venv) = &self.venv {
+            let python = venv.join("bin/python");
+            return if python.is_file() {
+                Ok(Some(BasiliskFound { python, script }))
+            } else {
+                Err(Failure::Input(format!(
+                    "VENV={}: {} is not a file; expected a venv with bsk 2.12.1",
+                    venv.display(),
+                    python.display()
+                )))
+            };
+        }
+        Ok(self
+            .default_venvs()
+            .into_iter()
+            .map(|v| v.join("bin/python"))
+            .find(|p| p.is_file())
+            .map(|python| BasiliskFound { python, script }))
+    }
+}
+
+/// Finds Basilisk for `adcs bench` (see [`BasiliskSearch`]) and resolves its script: the one
+/// given, or the embedded copy written into `work`.
+fn basilisk(args: &BenchArgs, exe: &Path, work: &Path) -> Result<Option<(PathBuf, PathBuf)>, Failure> {
+    let cwd = std::env::current_dir().unwrap_or_default();
+    let search = BasiliskSearch {
+        python_flag: args.basilisk_python.as_deref(),
+        script_flag: args.basilisk_script.as_deref(),
+        venv: std::env::var_os("VENV").map(PathBuf::from),
+        bench_dir: std::env::var_os("BASILISK_BENCH_DIR").map(PathBuf::from),
+        exe,
+        cwd: &cwd,
+    };
+    let Some(found) = search.find()? else {
+        return Ok(None);
+    };
+    let script = match found.script {
+        Some(s) => s,
+        None => {
+            let s = work.join(BASILISK_SCRIPT_NAME);
+            std::fs::write(&s, BASILISK_SCRIPT)
+                .map_err(|e| Failure::Run(format!("{}: {e}", s.display())))?;
+            s
+        }
+    };
+    Ok(Some((found.python, script)))
 }
 
 /// One Basilisk run: (steps, steps/s, CPU time of the run \[s\], final error \[deg\], peak RSS
@@ -476,7 +596,11 @@ struct Rounds {
 
 fn bench(args: &BenchArgs, exe: &Path, work: &Path) -> Result<(), Failure> {
     let cases = load_cases(args, work)?;
-    let bsk = if args.no_basilisk { None } else { basilisk() };
+    let bsk = if args.no_basilisk {
+        None
+    } else {
+        basilisk(args, exe, work)?
+    };
     let mut out = std::io::stdout().lock();
     let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
     write_line(
@@ -488,7 +612,9 @@ fn bench(args: &BenchArgs, exe: &Path, work: &Path) -> Result<(), Failure> {
             match &bsk {
                 Some((p, _)) => p.display().to_string(),
                 None if args.no_basilisk => "skipped (--no-basilisk)".into(),
-                None => "no venv (VENV or ../shared/bench/basilisk/.venv-bsk)".into(),
+                None => "not found (--basilisk-python, VENV, BASILISK_BENCH_DIR, target/bsk-venv, \
+                          .venv-bsk, ../shared/bench/basilisk/.venv-bsk)"
+                    .into(),
             }
         ),
     )?;
@@ -729,5 +855,72 @@ mod tests {
     fn median_ignores_missing_values() {
         assert_eq!(median(&[3.0, f64::NAN, 1.0, 2.0]), 2.0);
         assert!(median(&[f64::NAN]).is_nan());
+    }
+
+    /// A fake venv (`bin/python`, an empty file: the search only checks that it exists).
+    fn fake_venv(dir: &Path) -> PathBuf {
+        std::fs::create_dir_all(dir.join("bin")).unwrap();
+        let python = dir.join("bin/python");
+        std::fs::write(&python, "").unwrap();
+        python
+    }
+
+    /// Basilisk is found by the flag, then `VENV`, then beside the build (`target/bsk-venv`)
+    /// from a directory that is not the workspace; a flag or `VENV` naming nothing is a bad
+    /// input (exit 2), not a silent skip; the script is the given one or the embedded copy.
+    #[test]
+    fn basilisk_is_found_by_flag_venv_or_beside_the_build_from_any_directory() {
+        let root = std::env::temp_dir().join(format!("adcs-bsk-find-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let exe = root.join("build/target/release/adcs");
+        let cwd = root.join("elsewhere");
+        std::fs::create_dir_all(&cwd).unwrap();
+        let search = |python_flag, script_flag, venv: Option<PathBuf>| BasiliskSearch {
+            python_flag,
+            script_flag,
+            venv,
+            bench_dir: None,
+            exe: &exe,
+            cwd: &cwd,
+        };
+        // Nothing anywhere (the workspace's own ../shared is not under `root`: skip when it has
+        // a venv, which a developer machine may).
+        let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/bench/basilisk/.venv-bsk");
+        if !shared.join("bin/python").is_file() {
+            assert_eq!(search(None, None, None).find().unwrap(), None);
+        }
+        let beside = fake_venv(&root.join("build/target/bsk-venv"));
+        assert_eq!(
+            search(None, None, None).find().unwrap(),
+            Some(BasiliskFound { python: beside.clone(), script: None })
+        );
+        let other = fake_venv(&root.join("other-venv"));
+        assert_eq!(
+            search(None, None, Some(root.join("other-venv"))).find().unwrap().unwrap().python,
+            other
+        );
+        let flagged = fake_venv(&root.join("flagged"));
+        let script = root.join("my_script.py");
+        std::fs::write(&script, "").unwrap();
+        assert_eq!(
+            search(Some(&flagged), Some(&script), Some(root.join("other-venv"))).find().unwrap(),
+            Some(BasiliskFound { python: flagged, script: Some(script) })
+        );
+        let missing = root.join("nowhere/bin/python");
+        match search(Some(&missing), None, None).find() {
+            Err(Failure::Input(e)) => assert!(e.contains("--basilisk-python") && e.contains("nowhere"), "{e}"),
+            other => panic!("{:?}", other.map(|_| ())),
+        }
+        match search(None, None, Some(root.join("nowhere"))).find() {
+            Err(Failure::Input(e)) => assert!(e.starts_with("VENV=") && e.contains("bin/python"), "{e}"),
+            other => panic!("{:?}", other.map(|_| ())),
+        }
+        match search(None, Some(&missing), None).find() {
+            Err(Failure::Input(e)) => assert!(e.contains("--basilisk-script"), "{e}"),
+            other => panic!("{:?}", other.map(|_| ())),
+        }
+        let _ = std::fs::remove_dir_all(&root);
+        // The embedded script is Basilisk's benchmark, with the JSON line `adcs bench` reads.
+        assert!(BASILISK_SCRIPT.contains("--json") && BASILISK_SCRIPT.contains("Basilisk"));
     }
 }

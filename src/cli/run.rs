@@ -52,6 +52,11 @@ pub struct RunArgs {
     /// of this executable. See docs/bus-protocol.md.
     #[arg(long = "wheel-exec", value_name = "NAME=CMD")]
     wheel_exec: Vec<String>,
+    /// With `--transport ipc`: how every node waits for its next message: `block` (sleep in the
+    /// kernel), `spin` (busy-poll: only with a free core per node), `hybrid` (poll yielding the
+    /// core for 50 µs, then block). Timing only: results are identical. See BENCHMARKS.md.
+    #[arg(long, default_value = "block", value_parser = adcs_bus::WaitStrategy::parse)]
+    wait: adcs_bus::WaitStrategy,
 }
 
 /// The `--wheel-exec NAME=CMD` pairs, checked against the scenario's wheels.
@@ -302,6 +307,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             watchdog: args.watchdog,
             lock_fd: lock.raw_fd(),
             wheel_exec,
+            wait: args.wait,
         })
         .map(|o| Outcome {
             metrics: o.metrics,
@@ -523,6 +529,8 @@ mod ipc {
         pub lock_fd: std::os::fd::RawFd,
         /// `--wheel-exec`: wheel name → command replacing `adcs-wheel`.
         pub wheel_exec: std::collections::BTreeMap<String, String>,
+        /// `--wait`: passed to every node as [`adcs_bus::WAIT_ENV`].
+        pub wait: adcs_bus::WaitStrategy,
     }
 
     /// The launcher's result.
@@ -651,6 +659,8 @@ mod ipc {
         common_args: Vec<String>,
         /// The output directory's lock: kept open (not close-on-exec) in every child.
         lock_fd: std::os::fd::RawFd,
+        /// `--wait`, set as [`adcs_bus::WAIT_ENV`] in every child.
+        wait: adcs_bus::WaitStrategy,
         nodes: Vec<Node>,
         /// `(rank, text)` of every failed child: 0 killed by a signal, 1 error exit, 2 killed by
         /// the launcher after the grace period.
@@ -697,6 +707,7 @@ mod ipc {
             let lock_fd = self.lock_fd;
             let (mut command, shown) = self.command_for(program, extra);
             command
+                .env(adcs_bus::WAIT_ENV, self.wait.name())
                 .args(&self.common_args)
                 .args(extra)
                 .stdin(Stdio::null())
@@ -1020,6 +1031,7 @@ mod ipc {
             dir: dir.to_path_buf(),
             common_args,
             lock_fd: l.lock_fd,
+            wait: l.wait,
             nodes: Vec::new(),
             failures: Vec::new(),
             wheel_losses: Vec::new(),

@@ -294,6 +294,12 @@ pub enum BusError {
     /// The service table could not name the service.
     #[error(transparent)]
     ServiceName(#[from] adcs_messages::ServiceNameError),
+    /// [`WAIT_ENV`] holds a value that is not a [`WaitStrategy`].
+    #[error("environment variable ADCS_BUS_WAIT is {value:?}: expected block, spin or hybrid")]
+    InvalidWaitStrategy {
+        /// The value found.
+        value: String,
+    },
     /// A sample could not be sent.
     #[error("sending step {step} on {service:?} failed: {detail}")]
     Send {
@@ -648,6 +654,98 @@ pub struct PeerInfo {
     pub id: u128,
 }
 
+/// Environment variable choosing the [`WaitStrategy`] of every wait of this process
+/// (`block`, `spin` or `hybrid`): set by `adcs run --wait` on each node process it starts, read
+/// once per process. An environment variable rather than an argument so that every process of a
+/// run (nodes, the event chain's members) takes it without each parsing a flag.
+pub const WAIT_ENV: &str = "ADCS_BUS_WAIT";
+
+/// How a waiting subscriber spends the time until its message arrives. Changes only timing,
+/// never what is received (the same messages are matched by step either way).
+///
+/// Per-hop cost model (BENCHMARKS.md, "Waiting strategies"): `block` pays a kernel sleep and
+/// wake-up on every hop (≈ 15 µs on this 2-vCPU VM) but leaves the cores to whoever runs;
+/// `spin` pays only a shared-memory poll (≈ 0.1–0.2 µs) while it has a core of its own, and
+/// collapses when the waiting processes outnumber the cores (a spinner may hold the core the
+/// token's holder needs until the scheduler's time slice ends); `hybrid` polls with
+/// `sched_yield` between polls for up to [`HYBRID_SPIN`], then blocks: a yield hands the core to
+/// any runnable process, so the token's holder is not kept off it, and a wait longer than
+/// [`HYBRID_SPIN`] costs what `block` costs plus the spin.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum WaitStrategy {
+    /// Sleep in the kernel on the listener (`Listener::timed_wait`).
+    #[default]
+    Block,
+    /// Busy-poll the subscriber (`std::hint::spin_loop`), never sleep; the liveness and
+    /// watchdog checks still run every [`WaitPolicy::liveness_period`].
+    Spin,
+    /// Poll with `sched_yield` between polls for [`HYBRID_SPIN`], then block.
+    Hybrid,
+}
+
+/// How long a [`WaitStrategy::Hybrid`] wait polls before it blocks: a few blocking hops' worth
+/// (a hop's wake-up costs ≈ 15 µs here), so a message that comes within a hop or two is caught
+/// awake and a long wait costs little more than blocking.
+pub const HYBRID_SPIN: Duration = Duration::from_micros(50);
+
+impl WaitStrategy {
+    /// Every strategy, in the order of `--wait`'s documentation.
+    pub const ALL: [WaitStrategy; 3] = [
+        WaitStrategy::Block,
+        WaitStrategy::Spin,
+        WaitStrategy::Hybrid,
+    ];
+
+    /// `block`, `spin` or `hybrid`.
+    pub fn name(self) -> &'static str {
+        match self {
+            WaitStrategy::Block => "block",
+            WaitStrategy::Spin => "spin",
+            WaitStrategy::Hybrid => "hybrid",
+        }
+    }
+
+    /// Parses a [`WaitStrategy::name`].
+    ///
+    /// # Errors
+    /// A text naming the accepted values.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|s| s.name() == text)
+            .ok_or_else(|| format!("wait strategy `{text}`: expected block, spin or hybrid"))
+    }
+
+    /// The strategy [`WAIT_ENV`] names (unset or empty: [`WaitStrategy::Block`]).
+    ///
+    /// # Errors
+    /// [`BusError::InvalidWaitStrategy`] for any other value.
+    pub fn from_env() -> Result<Self, BusError> {
+        match std::env::var(WAIT_ENV) {
+            Ok(v) if !v.is_empty() => Self::parse(&v).map_err(|_| BusError::InvalidWaitStrategy {
+                value: v,
+            }),
+            _ => Ok(Self::default()),
+        }
+    }
+}
+
+/// Gives this thread's core to any other runnable thread (`sched_yield`; returns at once when
+/// none is).
+fn yield_core() {
+    // SAFETY: `sched_yield` takes no argument and only asks the scheduler to run another thread.
+    unsafe {
+        libc::sched_yield();
+    }
+}
+
+/// The strategy of this process: [`WaitStrategy::from_env`] on first use (an invalid value is
+/// refused by [`BusNode::new`] before any wait).
+fn process_wait_strategy() -> WaitStrategy {
+    static STRATEGY: std::sync::OnceLock<WaitStrategy> = std::sync::OnceLock::new();
+    *STRATEGY.get_or_init(|| WaitStrategy::from_env().unwrap_or_default())
+}
+
 /// How long and how a subscriber waits for a step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct WaitPolicy {
@@ -687,6 +785,8 @@ impl fmt::Debug for BusNode {
 impl BusNode {
     /// Joins run `run` as node `name`. Refuses a name an alive node of the run already has.
     pub fn new(run: &RunConfig, name: &str) -> Result<Self, BusError> {
+        // A mistyped ADCS_BUS_WAIT fails the node at start, not silently at its first wait.
+        WaitStrategy::from_env()?;
         if name.is_empty() {
             return Err(BusError::InvalidNodeName {
                 name: name.to_owned(),
@@ -1353,6 +1453,7 @@ impl<T: BusMessage + ZeroCopySend> Subscriber<'_, T> {
         let mut next_liveness = start + policy.liveness_period;
         let mut dead_seen: Vec<String> = Vec::new();
         let mut woke = false;
+        let mut spun = false;
         loop {
             // Drain wake-ups first, then samples: a sample published before its notification is
             // then always seen after the wake-up it caused.
@@ -1408,6 +1509,26 @@ impl<T: BusMessage + ZeroCopySend> Subscriber<'_, T> {
             let slice = (start + policy.timeout)
                 .min(next_liveness)
                 .saturating_duration_since(now);
+            match process_wait_strategy() {
+                WaitStrategy::Block => {}
+                // Poll until the next liveness check; the loop's head then checks liveness.
+                WaitStrategy::Spin => {
+                    if let Some(m) = self.poll_until(step, now + slice, &ready, std::hint::spin_loop)? {
+                        return Ok(m);
+                    }
+                    continue;
+                }
+                // Poll once per wait, yielding the core between polls, then block.
+                WaitStrategy::Hybrid if !spun => {
+                    spun = true;
+                    let until = now + HYBRID_SPIN.min(slice);
+                    if let Some(m) = self.poll_until(step, until, &ready, yield_core)? {
+                        return Ok(m);
+                    }
+                    continue;
+                }
+                WaitStrategy::Hybrid => {}
+            }
             let Some(listener) = &self.listener else {
                 std::thread::sleep(slice.min(POLLED_WAIT_PERIOD));
                 continue;
@@ -1420,6 +1541,29 @@ impl<T: BusMessage + ZeroCopySend> Subscriber<'_, T> {
                 }
                 Err(e) => return Err(ice_err("Listener::timed_wait", &self.name, e)),
             }
+        }
+    }
+
+    /// Polls the subscriber (no system call: shared memory) until `ready` holds or `until`,
+    /// calling `between` after each unsuccessful poll. The listener's wake-ups of messages found
+    /// this way stay queued; the next wait that sleeps drains them first (as after any wait
+    /// that found its message already received).
+    fn poll_until<R>(
+        &mut self,
+        step: u64,
+        until: Instant,
+        ready: &impl Fn(&mut Self, u64) -> Result<Option<R>, BusError>,
+        between: impl Fn(),
+    ) -> Result<Option<R>, BusError> {
+        loop {
+            self.drain()?;
+            if let Some(m) = ready(self, step)? {
+                return Ok(Some(m));
+            }
+            if Instant::now() >= until {
+                return Ok(None);
+            }
+            between();
         }
     }
 
