@@ -387,7 +387,11 @@ impl BasiliskSearch<'_> {
 
 /// Finds Basilisk for `adcs bench` (see [`BasiliskSearch`]) and resolves its script: the one
 /// given, or the embedded copy written into `work`.
-fn basilisk(args: &BenchArgs, exe: &Path, work: &Path) -> Result<Option<(PathBuf, PathBuf)>, Failure> {
+fn basilisk(
+    args: &BenchArgs,
+    exe: &Path,
+    work: &Path,
+) -> Result<Option<(PathBuf, PathBuf)>, Failure> {
     let cwd = std::env::current_dir().unwrap_or_default();
     let search = BasiliskSearch {
         python_flag: args.basilisk_python.as_deref(),
@@ -885,34 +889,52 @@ mod tests {
         };
         // Nothing anywhere (the workspace's own ../shared is not under `root`: skip when it has
         // a venv, which a developer machine may).
-        let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/bench/basilisk/.venv-bsk");
+        let shared =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/bench/basilisk/.venv-bsk");
         if !shared.join("bin/python").is_file() {
             assert_eq!(search(None, None, None).find().unwrap(), None);
         }
         let beside = fake_venv(&root.join("build/target/bsk-venv"));
         assert_eq!(
             search(None, None, None).find().unwrap(),
-            Some(BasiliskFound { python: beside.clone(), script: None })
+            Some(BasiliskFound {
+                python: beside.clone(),
+                script: None
+            })
         );
         let other = fake_venv(&root.join("other-venv"));
         assert_eq!(
-            search(None, None, Some(root.join("other-venv"))).find().unwrap().unwrap().python,
+            search(None, None, Some(root.join("other-venv")))
+                .find()
+                .unwrap()
+                .unwrap()
+                .python,
             other
         );
         let flagged = fake_venv(&root.join("flagged"));
         let script = root.join("my_script.py");
         std::fs::write(&script, "").unwrap();
         assert_eq!(
-            search(Some(&flagged), Some(&script), Some(root.join("other-venv"))).find().unwrap(),
-            Some(BasiliskFound { python: flagged, script: Some(script) })
+            search(Some(&flagged), Some(&script), Some(root.join("other-venv")))
+                .find()
+                .unwrap(),
+            Some(BasiliskFound {
+                python: flagged,
+                script: Some(script)
+            })
         );
         let missing = root.join("nowhere/bin/python");
         match search(Some(&missing), None, None).find() {
-            Err(Failure::Input(e)) => assert!(e.contains("--basilisk-python") && e.contains("nowhere"), "{e}"),
+            Err(Failure::Input(e)) => assert!(
+                e.contains("--basilisk-python") && e.contains("nowhere"),
+                "{e}"
+            ),
             other => panic!("{:?}", other.map(|_| ())),
         }
         match search(None, None, Some(root.join("nowhere"))).find() {
-            Err(Failure::Input(e)) => assert!(e.starts_with("VENV=") && e.contains("bin/python"), "{e}"),
+            Err(Failure::Input(e)) => {
+                assert!(e.starts_with("VENV=") && e.contains("bin/python"), "{e}")
+            }
             other => panic!("{:?}", other.map(|_| ())),
         }
         match search(None, Some(&missing), None).find() {

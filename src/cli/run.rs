@@ -3,8 +3,8 @@
 use super::Failure;
 use adcs_runtime::requirements::RequirementResult;
 use adcs_runtime::{
-    Engine, Fanout, MISSION_SCENARIO, MISSION_SCENARIO_NAME, Metrics, Observer, Recorder, Scenario,
-    StepMessages, Summary,
+    Engine, Fanout, MISSION_SCENARIO, MISSION_SCENARIO_NAME, Metrics, Observer, Recorder,
+    RecorderThread, Scenario, StepMessages, Summary,
 };
 use clap::{Args, ValueEnum};
 use std::io::{IsTerminal, Write};
@@ -235,8 +235,10 @@ fn run_inproc(
     let mut engine = Engine::new(scenario).map_err(|e| Failure::Input(format!("{name}: {e}")))?;
     let mut metrics = Metrics::default();
     let mcap_path = out.join("run.mcap");
-    let mut recorder =
-        Recorder::create_for_run(&mcap_path, scenario, name, text).map_err(Failure::Run)?;
+    // On a thread of its own: the engine's loop only copies the step's messages.
+    let mut recorder = Recorder::create_for_run(&mcap_path, scenario, name, text)
+        .and_then(RecorderThread::spawn)
+        .map_err(Failure::Run)?;
     let start = Instant::now();
     let result = {
         let mut progress = Progress {

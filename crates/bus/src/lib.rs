@@ -722,9 +722,9 @@ impl WaitStrategy {
     /// [`BusError::InvalidWaitStrategy`] for any other value.
     pub fn from_env() -> Result<Self, BusError> {
         match std::env::var(WAIT_ENV) {
-            Ok(v) if !v.is_empty() => Self::parse(&v).map_err(|_| BusError::InvalidWaitStrategy {
-                value: v,
-            }),
+            Ok(v) if !v.is_empty() => {
+                Self::parse(&v).map_err(|_| BusError::InvalidWaitStrategy { value: v })
+            }
             _ => Ok(Self::default()),
         }
     }
@@ -1513,7 +1513,9 @@ impl<T: BusMessage + ZeroCopySend> Subscriber<'_, T> {
                 WaitStrategy::Block => {}
                 // Poll until the next liveness check; the loop's head then checks liveness.
                 WaitStrategy::Spin => {
-                    if let Some(m) = self.poll_until(step, now + slice, &ready, std::hint::spin_loop)? {
+                    if let Some(m) =
+                        self.poll_until(step, now + slice, &ready, std::hint::spin_loop)?
+                    {
                         return Ok(m);
                     }
                     continue;

@@ -18,7 +18,7 @@ pub mod validate;
 pub mod views;
 
 pub use engine::{Engine, Observer, RunError, StepMessages};
-pub use recorder::{Fanout, Recorder};
+pub use recorder::{Fanout, Recorder, RecorderThread};
 pub use scenario::{
     MISSION_SCENARIO, MISSION_SCENARIO_NAME, ROLL30_SCENARIO, ROLL30_SCENARIO_NAME, Scenario,
     ScenarioError,

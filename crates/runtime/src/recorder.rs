@@ -592,6 +592,198 @@ impl Observer for Recorder {
     }
 }
 
+/// Steps handed to the recording thread at once (one channel message per batch).
+pub const THREAD_BATCH_STEPS: usize = 64;
+/// Batches queued for the recording thread at most: the engine waits (back-pressure) when the
+/// thread falls this far behind, so memory stays bounded.
+pub const THREAD_BATCHES_IN_FLIGHT: usize = 4;
+/// A partly filled batch is handed over once it is this old, so a run paced at real time
+/// (`--speed`) reaches the file within this delay rather than after a whole batch.
+pub const THREAD_BATCH_MAX_AGE: std::time::Duration = std::time::Duration::from_millis(100);
+
+/// The messages of one step, owned (the wheel messages are ranges of the batch's vectors).
+#[derive(Clone, Copy)]
+struct OwnedStep {
+    step: u64,
+    sensors: adcs_messages::SensorFrame,
+    truth: adcs_messages::Truth,
+    attitude: adcs_messages::AttitudeBus,
+    modes: adcs_messages::ModeState,
+    dipole: adcs_messages::DipoleCommand,
+    /// `(start, end)` in [`StepBatch::telemetry`], [`StepBatch::commands`], [`StepBatch::status`].
+    wheels: [(usize, usize); 3],
+    /// `(start, end)` in [`StepBatch::membership`].
+    membership: (usize, usize),
+}
+
+/// Consecutive steps, copied out of the engine's buffers; reused once recorded.
+#[derive(Default)]
+struct StepBatch {
+    steps: Vec<OwnedStep>,
+    telemetry: Vec<adcs_messages::WheelTelemetry>,
+    commands: Vec<adcs_messages::WheelCommand>,
+    status: Vec<adcs_messages::WheelStatus>,
+    membership: Vec<adcs_messages::Membership>,
+}
+
+impl StepBatch {
+    fn push(&mut self, m: &StepMessages<'_>) {
+        fn append<T: Copy>(v: &mut Vec<T>, xs: &[T]) -> (usize, usize) {
+            let start = v.len();
+            v.extend_from_slice(xs);
+            (start, v.len())
+        }
+        let wheels = [
+            append(&mut self.telemetry, m.wheel_telemetry),
+            append(&mut self.commands, m.wheel_commands),
+            append(&mut self.status, m.wheel_status),
+        ];
+        let membership = append(&mut self.membership, m.membership);
+        self.steps.push(OwnedStep {
+            step: m.step,
+            sensors: *m.sensors,
+            truth: *m.truth,
+            attitude: *m.attitude,
+            modes: *m.modes,
+            dipole: *m.dipole,
+            wheels,
+            membership,
+        });
+    }
+
+    /// The messages of step `i` of the batch, as the engine handed them over.
+    fn messages(&self, i: usize) -> StepMessages<'_> {
+        let s = &self.steps[i];
+        let [t, c, w] = s.wheels;
+        StepMessages {
+            step: s.step,
+            sensors: &s.sensors,
+            truth: &s.truth,
+            attitude: &s.attitude,
+            modes: &s.modes,
+            wheel_telemetry: &self.telemetry[t.0..t.1],
+            wheel_commands: &self.commands[c.0..c.1],
+            wheel_status: &self.status[w.0..w.1],
+            dipole: &s.dipole,
+            membership: &self.membership[s.membership.0..s.membership.1],
+        }
+    }
+
+    fn clear(&mut self) {
+        self.steps.clear();
+        self.telemetry.clear();
+        self.commands.clear();
+        self.status.clear();
+        self.membership.clear();
+    }
+}
+
+/// A [`Recorder`] on a thread of its own: the engine's thread only copies each step's messages
+/// (a few hundred bytes) into a batch and hands full batches over; encoding, the views and the
+/// compression run beside it. The recorder sees exactly the steps, in the same order, as when
+/// called in line, so the file is the same byte for byte (and the recording thread sets the same
+/// floating-point mode, [`crate::fp`], as the engine's).
+///
+/// A recording that fails (a full disk) stops the run at the engine's next hand-over, so up to
+/// [`THREAD_BATCH_STEPS`] × ([`THREAD_BATCHES_IN_FLIGHT`] + 1) steps later than in line.
+pub struct RecorderThread {
+    batch: StepBatch,
+    batch_started: std::time::Instant,
+    to_thread: Option<std::sync::mpsc::SyncSender<StepBatch>>,
+    spare: std::sync::mpsc::Receiver<StepBatch>,
+    thread: Option<std::thread::JoinHandle<Result<(), String>>>,
+}
+
+impl RecorderThread {
+    /// Moves `recorder` onto a new thread.
+    ///
+    /// # Errors
+    /// The thread cannot be started.
+    pub fn spawn(mut recorder: Recorder) -> Result<Self, String> {
+        let (to_thread, from_engine) =
+            std::sync::mpsc::sync_channel::<StepBatch>(THREAD_BATCHES_IN_FLIGHT);
+        let (to_engine, spare) = std::sync::mpsc::channel::<StepBatch>();
+        let thread = std::thread::Builder::new()
+            .name("recorder".into())
+            .spawn(move || {
+                crate::fp::flush_subnormals_to_zero();
+                let mut result = Ok(());
+                for mut batch in from_engine {
+                    result = (0..batch.steps.len())
+                        .try_for_each(|i| recorder.on_step(&batch.messages(i)));
+                    if result.is_err() {
+                        break;
+                    }
+                    batch.clear();
+                    // The engine may have stopped handing batches over: nothing to reuse then.
+                    let _ = to_engine.send(batch);
+                }
+                // Finalised whatever happened, so the file reads up to the last step recorded.
+                let finished = recorder.finish();
+                result.and(finished)
+            })
+            .map_err(|e| format!("starting the recording thread: {e}"))?;
+        Ok(Self {
+            batch: StepBatch::default(),
+            batch_started: std::time::Instant::now(),
+            to_thread: Some(to_thread),
+            spare,
+            thread: Some(thread),
+        })
+    }
+
+    /// Hands the current batch over; a thread that has stopped reports why.
+    fn hand_over(&mut self) -> Result<(), String> {
+        let next = self.spare.try_recv().unwrap_or_default();
+        let batch = std::mem::replace(&mut self.batch, next);
+        let sent = self.to_thread.as_ref().map(|tx| tx.send(batch));
+        self.batch_started = std::time::Instant::now();
+        match sent {
+            Some(Ok(())) => Ok(()),
+            // The thread ended early: its error says why.
+            _ => Err(self
+                .join()
+                .err()
+                .unwrap_or_else(|| "the recording thread stopped".to_string())),
+        }
+    }
+
+    fn join(&mut self) -> Result<(), String> {
+        self.to_thread = None;
+        match self.thread.take() {
+            Some(t) => t
+                .join()
+                .unwrap_or_else(|_| Err("the recording thread panicked".to_string())),
+            None => Ok(()),
+        }
+    }
+
+    /// Records the steps still in hand, writes the summary index and closes the file.
+    ///
+    /// # Errors
+    /// The file cannot be written (or an earlier step could not be).
+    pub fn finish(mut self) -> Result<(), String> {
+        let handed = if self.batch.steps.is_empty() {
+            Ok(())
+        } else {
+            self.hand_over()
+        };
+        handed.and(self.join())
+    }
+}
+
+impl Observer for RecorderThread {
+    fn on_step(&mut self, m: &StepMessages<'_>) -> Result<(), String> {
+        self.batch.push(m);
+        if self.batch.steps.len() >= THREAD_BATCH_STEPS
+            || self.batch_started.elapsed() >= THREAD_BATCH_MAX_AGE
+        {
+            self.hand_over()?;
+        }
+        Ok(())
+    }
+}
+
 /// Sends each step to several observers in order.
 pub struct Fanout<'a>(pub Vec<&'a mut dyn Observer>);
 
