@@ -137,6 +137,41 @@ fn default_scenario_over_ipc_is_bit_identical_to_inproc() {
     assert_eq!(shm_left_by(pid), Vec::<String>::new());
 }
 
+/// Every waiting strategy (`--wait`, issue 21) changes only timing: over ipc with `spin` and
+/// `hybrid` the recording and time series equal the in-process run's byte for byte; a bad value
+/// is refused as bad input.
+#[test]
+fn every_wait_strategy_over_ipc_is_bit_identical_to_inproc() {
+    let _shared = beside_others();
+    let dir = out_dir("wait");
+    let scenario = shortened("roll30.toml", 120.0, &dir);
+    let a = dir.join("inproc");
+    run(&["run", &scenario, "--out", &a.to_string_lossy()]);
+    for wait in ["spin", "hybrid"] {
+        let b = dir.join(wait);
+        run(&[
+            "run",
+            &scenario,
+            "--out",
+            &b.to_string_lossy(),
+            "--transport",
+            "ipc",
+            "--wait",
+            wait,
+        ]);
+        same_files(&a, &b, &format!("inproc vs ipc --wait {wait}"));
+        assert_eq!(summary(&b)["steps"], 120);
+    }
+    let args = ["run", &scenario, "--transport", "ipc", "--wait", "busy"];
+    let out = adcs(&args).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", describe(&args, &out));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("expected block, spin or hybrid"),
+        "{}",
+        describe(&args, &out)
+    );
+}
+
 #[test]
 fn wheels_leave_join_and_fail_across_processes_as_in_process() {
     let _shared = beside_others();

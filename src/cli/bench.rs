@@ -74,6 +74,9 @@ pub struct BenchArgs {
     /// Do not run the ipc transport (and the chain).
     #[arg(long)]
     no_ipc: bool,
+    /// How the ipc run's nodes wait (`adcs run --wait`): block, spin or hybrid.
+    #[arg(long, default_value = "block", value_parser = adcs_bus::WaitStrategy::parse)]
+    wait: adcs_bus::WaitStrategy,
     /// Internal: this process is a member of the event ring.
     #[arg(long, hide = true)]
     chain_member: bool,
@@ -212,14 +215,20 @@ struct RunResult {
     watched: Watched,
 }
 
-fn adcs_run(exe: &Path, case: &Case, transport: &str, out: &Path) -> Result<RunResult, Failure> {
+fn adcs_run(
+    exe: &Path,
+    case: &Case,
+    transport: &str,
+    wait: adcs_bus::WaitStrategy,
+    out: &Path,
+) -> Result<RunResult, Failure> {
     std::fs::create_dir_all(out).map_err(|e| Failure::Run(format!("{}: {e}", out.display())))?;
     let stderr = out.join("stderr.txt");
     let watched = run_watched(
         Command::new(exe)
             .arg("run")
             .arg(&case.file)
-            .args(["--transport", transport, "--out"])
+            .args(["--transport", transport, "--wait", wait.name(), "--out"])
             .arg(out),
         None,
         &stderr,
@@ -610,9 +619,11 @@ fn bench(args: &BenchArgs, exe: &Path, work: &Path) -> Result<(), Failure> {
     write_line(
         &mut out,
         format_args!(
-            "# adcs bench: {} round(s), {cores} cores, load average {} at start; Basilisk: {}",
+            "# adcs bench: {} round(s), {cores} cores, load average {} at start, ipc --wait {}; \
+             Basilisk: {}",
             args.repeat,
             loadavg(),
+            args.wait.name(),
             match &bsk {
                 Some((p, _)) => p.display().to_string(),
                 None if args.no_basilisk => "skipped (--no-basilisk)".into(),
@@ -664,7 +675,7 @@ fn bench(args: &BenchArgs, exe: &Path, work: &Path) -> Result<(), Failure> {
             r.engine.push(wall);
             r.engine_cpu.push(cpu);
             row(&mut out, k, "engine", steps, wall, 0, 1)?;
-            let inproc = adcs_run(exe, case, "inproc", &dir.join("inproc"))?;
+            let inproc = adcs_run(exe, case, "inproc", args.wait, &dir.join("inproc"))?;
             r.steps = inproc.steps;
             r.inproc.push(inproc.wall_s);
             r.inproc_error_deg = inproc.final_error_deg;
@@ -681,7 +692,7 @@ fn bench(args: &BenchArgs, exe: &Path, work: &Path) -> Result<(), Failure> {
             if args.no_ipc {
                 continue;
             }
-            let ipc = adcs_run(exe, case, "ipc", &dir.join("ipc"))?;
+            let ipc = adcs_run(exe, case, "ipc", args.wait, &dir.join("ipc"))?;
             let procs = ipc.watched.children().count();
             r.processes = r.processes.max(procs);
             r.ipc.push(ipc.wall_s);

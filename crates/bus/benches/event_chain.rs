@@ -3,7 +3,9 @@
 //! Rings of P = 2, 6 and 9 processes (9: the process count of `adcs run --transport ipc` with
 //! four wheels), bare iceoryx2 events (`raw`) and the `adcs-bus` wrapper (`bus`); the method is
 //! documented in [`adcs_bus::chain`]. Members 1..P are this executable re-run with
-//! [`adcs_bus::chain::CHILD_ENV`] set. Run with `cargo bench -p adcs-bus --bench event_chain`.
+//! [`adcs_bus::chain::CHILD_ENV`] set. Run with `cargo bench -p adcs-bus --bench event_chain`;
+//! `ADCS_BUS_WAIT=block|spin|hybrid` chooses how the `bus` rings wait ([`adcs_bus::WaitStrategy`];
+//! the `raw` rings always block), `ADCS_CHAIN_RINGS=2,9` the ring sizes.
 
 use adcs_bus::chain::{ChainMode, run_member_from_env, run_ring};
 use std::process::Command;
@@ -23,9 +25,15 @@ fn main() {
     println!(
         "event-chain round trip (iceoryx2 0.10.0), {STEPS} timed steps after {WARMUP} warm-up"
     );
+    let strategy = adcs_bus::WaitStrategy::from_env().unwrap_or_else(|e| panic!("{e}"));
+    let rings: Vec<usize> = std::env::var("ADCS_CHAIN_RINGS")
+        .ok()
+        .map(|v| v.split(',').filter_map(|r| r.trim().parse().ok()).collect())
+        .unwrap_or_else(|| vec![2, 6, 9]);
+    println!("bus rings wait by: {}", strategy.name());
     println!("mode  P  step_p50_us  step_p99_us  step_mean_us  hop_p50_us  hop_mean_us");
     for mode in [ChainMode::Raw, ChainMode::Bus] {
-        for ring in [2usize, 6, 9] {
+        for &ring in &rings {
             let s = run_ring(mode, ring, WARMUP, STEPS, &|| Command::new(&exe))
                 .unwrap_or_else(|e| panic!("{} ring of {ring}: {e}", mode.name()));
             println!(

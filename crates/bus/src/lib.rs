@@ -1603,3 +1603,27 @@ impl<T: BusMessage + ZeroCopySend> Subscriber<'_, T> {
         &self.name
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `--wait` and `ADCS_BUS_WAIT` take exactly the three names, each back to itself; anything
+    /// else is refused with the accepted values named, and blocking is the default.
+    #[test]
+    fn wait_strategies_parse_by_name_and_refuse_anything_else() {
+        for s in WaitStrategy::ALL {
+            assert_eq!(WaitStrategy::parse(s.name()), Ok(s));
+        }
+        assert_eq!(WaitStrategy::default(), WaitStrategy::Block);
+        for bad in ["", "Block", "busy", "spin "] {
+            let e = WaitStrategy::parse(bad).unwrap_err();
+            assert!(e.contains("expected block, spin or hybrid"), "{e}");
+        }
+        let e = BusError::InvalidWaitStrategy {
+            value: "busy".into(),
+        }
+        .to_string();
+        assert!(e.contains("ADCS_BUS_WAIT") && e.contains("\"busy\""), "{e}");
+    }
+}

@@ -1016,6 +1016,194 @@ mod tests {
         }
     }
 
+    /// The steps of a small run with wheels, a membership change and awkward floats: what the
+    /// recorder tests below feed in.
+    fn synthetic_steps(n: u64) -> Vec<(u64, SensorFrame, Truth, AttitudeBus, ModeState)> {
+        (0..n)
+            .map(|k| {
+                let x = f64::from_bits(0x3ff0_0000_0000_0001 + k);
+                (
+                    k,
+                    SensorFrame {
+                        step: k,
+                        t_ns: k as i64 * 1_000_000_000,
+                        gyro_precise_rad_s: [x, -0.0, 1e-310],
+                        ..Default::default()
+                    },
+                    Truth {
+                        step: k,
+                        t_ns: k as i64 * 1_000_000_000,
+                        q_true_bi: [0.0, 0.0, x.sin(), x.cos()],
+                        r_gci_m: [7.0e6, 1.0e3 * x, 0.0],
+                        v_gci_m_s: [0.0, 7.5e3, 1.0],
+                        ..Default::default()
+                    },
+                    AttitudeBus {
+                        step: k,
+                        epsilon: x / 3.0,
+                        ..Default::default()
+                    },
+                    ModeState {
+                        step: k,
+                        ..Default::default()
+                    },
+                )
+            })
+            .collect()
+    }
+
+    /// Feeds the synthetic steps to `observer` (wheel 1 always, wheel 2 from step 5 on).
+    fn feed(observer: &mut dyn Observer, n: u64) {
+        for (k, sensors, truth, attitude, modes) in synthetic_steps(n) {
+            let ids: &[u32] = if k < 5 { &[1] } else { &[1, 2] };
+            let x = attitude.epsilon;
+            let telemetry: Vec<WheelTelemetry> = ids
+                .iter()
+                .map(|&id| WheelTelemetry {
+                    step: k,
+                    wheel_id: id,
+                    speed_rad_s: x * f64::from(id),
+                    ..Default::default()
+                })
+                .collect();
+            let commands: Vec<WheelCommand> = ids
+                .iter()
+                .map(|&id| WheelCommand {
+                    step: k,
+                    wheel_id: id,
+                    torque_cmd_nm: -x,
+                    ..Default::default()
+                })
+                .collect();
+            let status: Vec<WheelStatus> = ids
+                .iter()
+                .map(|&id| WheelStatus {
+                    step: k,
+                    wheel_id: id,
+                    axis_b: [0.0, f64::from(id).sqrt() / 2.0, 0.5],
+                    ..Default::default()
+                })
+                .collect();
+            let membership = if k == 5 {
+                vec![adcs_messages::Membership {
+                    step: k,
+                    ..Default::default()
+                }]
+            } else {
+                Vec::new()
+            };
+            let dipole = DipoleCommand {
+                step: k,
+                dipole_am2: [x; 3],
+                ..Default::default()
+            };
+            observer
+                .on_step(&StepMessages {
+                    step: k,
+                    sensors: &sensors,
+                    truth: &truth,
+                    attitude: &attitude,
+                    modes: &modes,
+                    wheel_telemetry: &telemetry,
+                    wheel_commands: &commands,
+                    wheel_status: &status,
+                    dipole: &dipole,
+                    membership: &membership,
+                })
+                .unwrap();
+        }
+    }
+
+    /// The recorder on its own thread writes the file the recorder in line writes, byte for
+    /// byte: more steps than several batches, a partial last batch, wheels that join, views.
+    #[test]
+    fn the_recording_thread_writes_the_same_bytes_as_the_recorder_in_line() {
+        let scenario = Scenario::parse("roll30", crate::ROLL30_SCENARIO).unwrap();
+        let steps = 3 * THREAD_BATCH_STEPS as u64 + 17;
+        let (inline, threaded) = (path("inline"), path("threaded"));
+        let mut rec =
+            Recorder::create_for_run(&inline, &scenario, "roll30", crate::ROLL30_SCENARIO).unwrap();
+        feed(&mut rec, steps);
+        rec.finish().unwrap();
+        let rec = Recorder::create_for_run(&threaded, &scenario, "roll30", crate::ROLL30_SCENARIO)
+            .unwrap();
+        let mut thread = RecorderThread::spawn(rec).unwrap();
+        feed(&mut thread, steps);
+        thread.finish().unwrap();
+        let (a, b) = (
+            std::fs::read(&inline).unwrap(),
+            std::fs::read(&threaded).unwrap(),
+        );
+        let back = Recording::read(&threaded).unwrap();
+        let _ = std::fs::remove_file(&inline);
+        let _ = std::fs::remove_file(&threaded);
+        assert_eq!(back.topics["/sensors"].count, steps);
+        assert_eq!(back.topics["/wheel/2/command"].count, steps - 5);
+        assert!(a == b, "{} and {} bytes differ", a.len(), b.len());
+    }
+
+    /// A message record in a chunk is laid out as the MCAP specification says (opcode 0x05, u64
+    /// record length, u16 channel id, u32 sequence, u64 log time, u64 publish time, the data),
+    /// with the patched writer (vendor/mcap: one write per record): written uncompressed, the
+    /// record bytes built here from the specification appear in the file.
+    #[test]
+    fn message_records_have_the_mcap_spec_layout() {
+        let p = path("spec-layout");
+        let file = File::create(&p).unwrap();
+        let mut w = mcap::WriteOptions::new()
+            .compression(None)
+            .create(BufWriter::new(file))
+            .unwrap();
+        let schema = w.add_schema("s", "jsonschema", b"{}").unwrap();
+        let channel = w
+            .add_channel(schema, "/t", "json", &BTreeMap::new())
+            .unwrap();
+        let messages: Vec<(u32, u64, Vec<u8>)> = (0..5u32)
+            .map(|i| {
+                (
+                    i,
+                    1_000 + u64::from(i) * 7,
+                    format!("{{\"i\":{i}}}").into_bytes(),
+                )
+            })
+            .collect();
+        for (sequence, time, data) in &messages {
+            w.write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: channel,
+                    sequence: *sequence,
+                    log_time: *time,
+                    publish_time: time + 1,
+                },
+                data,
+            )
+            .unwrap();
+        }
+        w.finish().unwrap();
+        drop(w);
+        let bytes = std::fs::read(&p).unwrap();
+        let _ = std::fs::remove_file(&p);
+        for (sequence, time, data) in &messages {
+            let mut record = vec![0x05u8];
+            record.extend_from_slice(&(2u64 + 4 + 8 + 8 + data.len() as u64).to_le_bytes());
+            record.extend_from_slice(&channel.to_le_bytes());
+            record.extend_from_slice(&sequence.to_le_bytes());
+            record.extend_from_slice(&time.to_le_bytes());
+            record.extend_from_slice(&(time + 1).to_le_bytes());
+            record.extend_from_slice(data);
+            assert!(
+                bytes.windows(record.len()).any(|w| w == record.as_slice()),
+                "message {sequence} not found in the spec's layout"
+            );
+        }
+        let read: Vec<_> = mcap::MessageStream::new(&bytes)
+            .unwrap()
+            .map(|m| m.unwrap())
+            .map(|m| (m.sequence, m.log_time, m.data.into_owned()))
+            .collect();
+        assert_eq!(read, messages);
+    }
+
     /// A CDR channel whose layout hash is not this build's is refused, not misread.
     #[test]
     fn a_foreign_layout_hash_is_refused() {
