@@ -930,8 +930,8 @@ mod tests {
                 .find()
                 .unwrap(),
             Some(BasiliskFound {
-                python: flagged,
-                script: Some(script)
+                python: flagged.clone(),
+                script: Some(script.clone())
             })
         );
         let missing = root.join("nowhere/bin/python");
