@@ -3,8 +3,8 @@
 use super::Failure;
 use adcs_runtime::requirements::RequirementResult;
 use adcs_runtime::{
-    Engine, Fanout, MISSION_SCENARIO, MISSION_SCENARIO_NAME, Metrics, Observer, Recorder, Scenario,
-    StepMessages, Summary,
+    Engine, Fanout, MISSION_SCENARIO, MISSION_SCENARIO_NAME, Metrics, Observer, Recorder,
+    RecorderThread, Scenario, StepMessages, Summary,
 };
 use clap::{Args, ValueEnum};
 use std::io::{IsTerminal, Write};
@@ -59,6 +59,11 @@ pub struct RunArgs {
     /// scenario before it (or write `--foxglove=HOST:PORT`).
     #[arg(long, value_name = "HOST:PORT", num_args = 0..=1, default_missing_value = adcs_live::DEFAULT_ADDR)]
     foxglove: Option<String>,
+    /// With `--transport ipc`: how every node waits for its next message: `block` (sleep in the
+    /// kernel), `spin` (busy-poll: only with a free core per node), `hybrid` (poll yielding the
+    /// core for 50 µs, then block). Timing only: results are identical. See BENCHMARKS.md.
+    #[arg(long, default_value = "block", value_parser = adcs_bus::WaitStrategy::parse)]
+    wait: adcs_bus::WaitStrategy,
 }
 
 /// The `--wheel-exec NAME=CMD` pairs, checked against the scenario's wheels.
@@ -244,6 +249,8 @@ fn run_inproc(
     {
         recorder.set_live(Box::new(live));
     }
+    // On a thread of its own: the engine's loop only copies the step's messages.
+    let mut recorder = RecorderThread::spawn(recorder).map_err(Failure::Run)?;
     let start = Instant::now();
     let result = {
         let mut progress = Progress {
@@ -329,6 +336,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             lock_fd: lock.raw_fd(),
             wheel_exec,
             foxglove: args.foxglove.as_deref(),
+            wait: args.wait,
         })
         .map(|o| Outcome {
             metrics: o.metrics,
@@ -552,6 +560,8 @@ mod ipc {
         pub wheel_exec: std::collections::BTreeMap<String, String>,
         /// `--foxglove`: the recorder serves the live view there.
         pub foxglove: Option<&'a str>,
+        /// `--wait`: passed to every node as [`adcs_bus::WAIT_ENV`].
+        pub wait: adcs_bus::WaitStrategy,
     }
 
     /// The launcher's result.
@@ -684,6 +694,8 @@ mod ipc {
         scenario_args: Vec<String>,
         /// The output directory's lock: kept open (not close-on-exec) in every child.
         lock_fd: std::os::fd::RawFd,
+        /// `--wait`, set as [`adcs_bus::WAIT_ENV`] in every child.
+        wait: adcs_bus::WaitStrategy,
         nodes: Vec<Node>,
         /// `(rank, text)` of every failed child: 0 killed by a signal, 1 error exit, 2 killed by
         /// the launcher after the grace period.
@@ -776,6 +788,7 @@ mod ipc {
                 command.args(&self.scenario_args);
             }
             command
+                .env(adcs_bus::WAIT_ENV, self.wait.name())
                 .args(extra)
                 .stdin(Stdio::null())
                 .stdout(Stdio::null())
@@ -1110,6 +1123,7 @@ mod ipc {
             run_args,
             scenario_args,
             lock_fd: l.lock_fd,
+            wait: l.wait,
             nodes: Vec::new(),
             failures: Vec::new(),
             wheel_losses: Vec::new(),
