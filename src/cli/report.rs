@@ -24,6 +24,13 @@ use std::path::{Path, PathBuf};
 /// Most points drawn per series; longer records are decimated by taking every n-th sample.
 const MAX_POINTS: usize = 3000;
 
+/// Most recorded steps the report keeps in memory: a longer recording is read every k-th
+/// recorded step (k from the run's length, known before reading), so the report's memory does
+/// not grow with the recording (a 36-h mission recorded at every step: 129,600 steps, read
+/// every 3rd). The lines are drawn with [`MAX_POINTS`] anyway; the mode and event bands keep a
+/// resolution of k recorded steps. Recordings up to this length are read whole.
+const MAX_SAMPLES: u64 = 50_000;
+
 #[derive(Debug, Args)]
 pub struct ReportArgs {
     /// Run directory (holding run.mcap and summary.json) or a run.mcap file.
@@ -67,6 +74,8 @@ struct Record {
     membership: Vec<(u64, String)>,
     /// The scenario the run flew (metadata `scenario_toml`), if it parses.
     scenario: Option<Scenario>,
+    /// One recorded step in this many was read ([`MAX_SAMPLES`]).
+    thin: u64,
 }
 
 /// A dated event drawn as a vertical line on every time plot.
@@ -126,8 +135,29 @@ impl Default for PendingStep {
 
 /// Reads the recording as a stream ([`for_each_message`]: one chunk and a few steps in memory,
 /// every CRC checked) into the per-step signals of [`Record`].
+/// `(k, p)`: the report reads one recorded step in k ([`MAX_SAMPLES`]); the bus channels were
+/// recorded every p steps. From the recording's metadata (its scenario's step count and the
+/// recorded bus period); `(1, 1)` when they are missing.
+fn thinning(path: &Path) -> (u64, u64) {
+    let Ok(Some(meta)) = adcs_runtime::mcap_read::read_metadata(path, "run") else {
+        return (1, 1);
+    };
+    let every = meta
+        .get(adcs_runtime::recorder::META_BUS_EVERY_STEPS)
+        .and_then(|e| e.parse::<u64>().ok())
+        .unwrap_or(1)
+        .max(1);
+    let steps = meta
+        .get(META_SCENARIO_TOML)
+        .and_then(|text| Scenario::parse("scenario_toml", text).ok())
+        .map_or(0, |s| s.steps());
+    ((steps / every).div_ceil(MAX_SAMPLES).max(1), every)
+}
+
 fn read(path: &Path) -> Result<Record, Failure> {
     let mut rec = Record::default();
+    let (thin, bus_every) = thinning(path);
+    rec.thin = thin;
     let mut pending: BTreeMap<u64, PendingStep> = BTreeMap::new();
     // (step, log time) of the first two truths: the step length.
     let mut first_truths: Vec<(u64, u64)> = Vec::new();
@@ -141,6 +171,13 @@ fn read(path: &Path) -> Result<Record, Failure> {
     };
     let (meta, _, truncated) = for_each_message(path, &keep, &mut |topic, log_time, v| {
         let step = v.get("step").and_then(Value::as_u64).unwrap_or(0);
+        // Every `thin`-th recorded step of the bus channels (events are all kept).
+        let thinned_out = thin > 1
+            && !matches!(topic, "/membership" | "/views/sar_target")
+            && !(step / bus_every).is_multiple_of(thin);
+        if thinned_out {
+            return Ok(());
+        }
         match topic {
             "/membership" => {
                 let change = v["change"].as_u64().unwrap_or(u64::MAX);
@@ -1009,6 +1046,14 @@ pub fn run(args: &ReportArgs) -> Result<(), Failure> {
             || format!("{} recorded samples", rec.t_s.len()),
             |n| format!("{n} steps ({} recorded samples)", rec.t_s.len()),
         );
+    let steps = if rec.thin > 1 {
+        format!(
+            "{steps}, one recorded step in {} read (at most {MAX_SAMPLES} kept in memory)",
+            rec.thin
+        )
+    } else {
+        steps
+    };
     println!(
         "{}: {steps}; wrote {} figures (PNG and SVG) and {}",
         mcap.display(),
