@@ -107,34 +107,36 @@ pub fn run(args: &ExportArgs) -> Result<(), Failure> {
             Ok(())
         }
         Some(file) => {
-            let rec = Recording::read_filtered(&path, &|t| t == topic).map_err(Failure::Input)?;
-            warn_truncated(&path, rec.truncated.as_deref());
-            if !rec.topics.contains_key(topic) {
-                return Err(no_such_channel(&rec.topics));
-            }
-            let messages = rec.messages.iter().filter(|(t, _, _)| t == topic);
-            let rows: Vec<(u64, Vec<(String, String)>)> = messages
-                .map(|(_, t, v)| {
-                    let mut cells = Vec::new();
-                    flatten("", v, &mut cells);
-                    (*t, cells)
-                })
-                .collect();
-            // Columns in first-seen order (a later message may carry more fields).
+            // Two streaming passes (memory does not grow with the recording): the columns in
+            // first-seen order (a later message may carry more fields), then the rows.
             let mut columns: Vec<String> = Vec::new();
-            for (_, cells) in &rows {
-                for (c, _) in cells {
-                    if !columns.contains(c) {
-                        columns.push(c.clone());
+            let mut cells = Vec::new();
+            let (_, topics, truncated) =
+                for_each_message(&path, &|t| t == topic, &mut |_, _, v| {
+                    cells.clear();
+                    flatten("", &v, &mut cells);
+                    for (c, _) in &cells {
+                        if !columns.contains(c) {
+                            columns.push(c.clone());
+                        }
                     }
-                }
+                    Ok(())
+                })
+                .map_err(Failure::Input)?;
+            warn_truncated(&path, truncated.as_deref());
+            if !topics.contains_key(topic) {
+                return Err(no_such_channel(&topics));
             }
             let fail = |e: csv::Error| Failure::Run(format!("{}: {e}", file.display()));
             let mut w = csv::Writer::from_path(file).map_err(fail)?;
             let mut header = vec!["log_time_ns".to_string()];
             header.extend(columns.iter().cloned());
             w.write_record(&header).map_err(fail)?;
-            for (t, cells) in &rows {
+            let mut rows = 0u64;
+            let mut failure = None;
+            for_each_message(&path, &|t| t == topic, &mut |_, t, v| {
+                cells.clear();
+                flatten("", &v, &mut cells);
                 let mut record = vec![t.to_string()];
                 record.extend(columns.iter().map(|c| {
                     cells
@@ -142,11 +144,16 @@ pub fn run(args: &ExportArgs) -> Result<(), Failure> {
                         .find(|(k, _)| k == c)
                         .map_or_else(String::new, |(_, v)| v.clone())
                 }));
-                w.write_record(&record).map_err(fail)?;
-            }
+                rows += 1;
+                w.write_record(&record).map_err(|e| {
+                    failure = Some(fail(e));
+                    String::from("output failed")
+                })
+            })
+            .map_err(|e| failure.take().unwrap_or(Failure::Input(e)))?;
             w.flush()
                 .map_err(|e| Failure::Run(format!("{}: {e}", file.display())))?;
-            println!("wrote {} rows of {topic} to {}", rows.len(), file.display());
+            println!("wrote {rows} rows of {topic} to {}", file.display());
             Ok(())
         }
     }
