@@ -1292,12 +1292,15 @@ impl Plant {
     }
 }
 
+/// The telemetry's health code of a rotor, as the bus enum [`adcs_messages::WheelHealth`]
+/// defines it (`Removed` has no bus value of its own and reads `Ok`).
 fn health_code(h: WheelHealth) -> u32 {
-    match h {
-        WheelHealth::Nominal | WheelHealth::Removed => 0,
-        WheelHealth::Unpowered => 1,
-        WheelHealth::Stuck => 2,
-    }
+    use adcs_messages::WheelHealth as Bus;
+    u32::from(match h {
+        WheelHealth::Nominal | WheelHealth::Removed => Bus::Ok,
+        WheelHealth::Unpowered => Bus::Unpowered,
+        WheelHealth::Stuck => Bus::Stuck,
+    })
 }
 
 #[cfg(test)]
