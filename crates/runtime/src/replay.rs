@@ -564,6 +564,8 @@ enum NodeState {
 /// One node replayed step by step as the recording streams by.
 struct Replayer<'s> {
     scenario: &'s Scenario,
+    /// The scenario's deployment (what the node contract's conditional inputs depend on).
+    deployment: contract::Deployment,
     node: NodeState,
     cmp: Comparer,
     window: Window,
@@ -594,6 +596,7 @@ impl<'s> Replayer<'s> {
         };
         Ok(Self {
             scenario,
+            deployment: scenario.deployment(),
             node,
             cmp: Comparer {
                 report: ReplayReport::default(),
@@ -695,7 +698,7 @@ impl<'s> Replayer<'s> {
         let k = self.next;
         let w = &self.window;
         let err = |e: crate::RunError| e.to_string();
-        let deployment = self.scenario.deployment();
+        let deployment = self.deployment;
         // Whether the recording holds every input of step `k` the node contract lists for
         // `kind` (of step k or k−1), and its outputs, but for the per-wheel channels (checked
         // by the wheel's own arm).
