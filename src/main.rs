@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     // The floating-point mode of every simulating process (the nodes set it too): see
-    // `adcs_runtime::fp`.
-    adcs_runtime::fp::flush_subnormals_to_zero();
+    // `adcs_fsw::fp`.
+    adcs_fsw::fp::flush_subnormals_to_zero();
     cli::main()
 }

@@ -13,7 +13,8 @@
 mod common;
 
 use adcs_attitude::{EulerSequence, euler_to_matrix, from_thesis, quaternion_from_matrix};
-use adcs_runtime::{Engine, Observer, Scenario, StepMessages};
+use adcs_runtime::{Engine, Observer, StepMessages};
+use adcs_scenario::Scenario;
 use nalgebra::Vector3;
 use std::sync::atomic::AtomicBool;
 
@@ -72,10 +73,7 @@ fn the_benchmark_scenario_carries_basilisks_numbers() {
     assert_eq!(s.control.target_q_bi, Some([0.0, 0.0, 0.0, 1.0]));
     assert_eq!(s.spacecraft.initial_rate_deg_s, [0.0; 3]);
     // Perfect navigation, no disturbance, no sensor, no magnetorquer.
-    assert_eq!(
-        s.control.navigation,
-        adcs_runtime::scenario::Navigation::Perfect
-    );
+    assert_eq!(s.control.navigation, adcs_scenario::Navigation::Perfect);
     let d = s.environment.disturbances;
     assert!(!d.gravity_gradient && !d.aerodynamic && !d.solar_radiation);
     let suite = s.devices.sensors.suite();

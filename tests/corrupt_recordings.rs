@@ -9,7 +9,7 @@
 
 mod common;
 
-use adcs_runtime::replay::{NodeSel, Recording, replay_file};
+use adcs_recording::replay::{NodeSel, Recording, replay_file};
 use common::{adcs, describe};
 use std::path::{Path, PathBuf};
 

@@ -230,7 +230,7 @@ fn wait_for(child: &mut Child, limit: Duration, what: &str) -> std::process::Out
 /// and hold messages if the run got that far (`steps_reached`: `u64::MAX` when the fault was
 /// injected late enough for a closed chunk, see the trials' delays).
 fn recording_readable(mcap: &Path, torn_end_allowed: bool, steps_reached: u64) -> u64 {
-    let read = adcs_runtime::mcap_read::read_mcap(mcap, &mut |_| Ok(()))
+    let read = adcs_recording::mcap_read::read_mcap(mcap, &mut |_| Ok(()))
         .unwrap_or_else(|e| panic!("{}: does not read: {e}", mcap.display()));
     match &read.truncated {
         None => {}
@@ -242,7 +242,7 @@ fn recording_readable(mcap: &Path, torn_end_allowed: bool, steps_reached: u64) -
             assert!(why.contains("readable up to byte "), "{why}");
             // The recorder may be up to a subscriber buffer (64 steps) behind the plant,
             // whose steps `summary.json` counts, and loses its open chunk.
-            let chunk = adcs_runtime::recorder::CHUNK_STEPS;
+            let chunk = adcs_recording::format::CHUNK_STEPS;
             if steps_reached > chunk + 64 {
                 assert!(
                     read.messages > 0,

@@ -336,7 +336,7 @@ fn recorded_steps(mcap_path: &Path, topic: &str) -> Vec<u64> {
 /// (a recorder stopped the hard way on a loaded machine) is read up to its last whole chunk.
 fn messages_of(mcap_path: &Path, topic: &str) -> Vec<serde_json::Value> {
     let mut out = Vec::new();
-    adcs_runtime::replay::for_each_message(mcap_path, &|t| t == topic, &mut |_, _, v| {
+    adcs_recording::replay::for_each_message(mcap_path, &|t| t == topic, &mut |_, _, v| {
         out.push(v);
         Ok(())
     })
@@ -352,7 +352,7 @@ fn recorded_values(mcap_path: &Path, topic: &str, field: &str) -> Vec<f64> {
         .map(|m| m.unwrap())
         .filter(|m| m.channel.topic == topic)
         .map(|m| {
-            let v = adcs_runtime::replay::message_value(&m.channel, &m.data)
+            let v = adcs_recording::replay::message_value(&m.channel, &m.data)
                 .unwrap()
                 .unwrap();
             v[field].as_f64().unwrap()

@@ -23,10 +23,10 @@ fn fixture(name: &str) -> PathBuf {
 /// The wheel names of a fixture's scenario (initial ones, then those its timeline adds).
 fn wheel_names(toml: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(toml).unwrap();
-    let s = adcs_runtime::Scenario::parse(&toml.display().to_string(), &text).unwrap();
+    let s = adcs_scenario::Scenario::parse(&toml.display().to_string(), &text).unwrap();
     let mut names: Vec<String> = s.devices.wheels.iter().map(|w| w.name.clone()).collect();
     for e in &s.timeline {
-        if let adcs_runtime::scenario::TimelineEvent::AddWheel { wheel, .. } = e {
+        if let adcs_scenario::TimelineEvent::AddWheel { wheel, .. } = e {
             names.push(wheel.name.clone());
         }
     }

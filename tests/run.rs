@@ -146,7 +146,7 @@ fn wheels_leave_join_and_fail_and_the_spacecraft_stays_controlled() {
     for msg in mcap::MessageStream::new(&bytes).unwrap() {
         let msg = msg.unwrap();
         if msg.channel.topic == "/membership" {
-            let v = adcs_runtime::replay::message_value(&msg.channel, &msg.data)
+            let v = adcs_recording::replay::message_value(&msg.channel, &msg.data)
                 .unwrap()
                 .unwrap();
             recorded.push(v["step"].as_u64().unwrap());

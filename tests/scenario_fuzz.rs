@@ -8,7 +8,8 @@
 //! `ADCS_FUZZ_ITERATIONS=N` runs N mutations instead of the default (see docs/testing.md):
 //! `ADCS_FUZZ_ITERATIONS=2000 cargo test --release --test scenario_fuzz`.
 
-use adcs_runtime::{Engine, Observer, Scenario, StepMessages};
+use adcs_runtime::{Engine, Observer, StepMessages};
+use adcs_scenario::Scenario;
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use toml::Value;

@@ -26,7 +26,8 @@
 //! Wall-clock figures on a shared machine: quote the ratios of one round, not absolute times.
 
 use super::{Failure, write_line};
-use adcs_runtime::{Engine, Observer, Scenario, StepMessages};
+use adcs_runtime::{Engine, Observer, StepMessages};
+use adcs_scenario::Scenario;
 use clap::Args;
 use std::collections::BTreeMap;
 use std::io::Write;

@@ -320,7 +320,7 @@ pub fn python_module() -> Result<String, Failure> {
     }
 
     // The counts a wheel node's publishers wait for do not depend on the scenario (checked here).
-    let roll30 = adcs_runtime::Scenario::parse("roll30", adcs_runtime::ROLL30_SCENARIO)
+    let roll30 = adcs_scenario::Scenario::parse("roll30", adcs_scenario::ROLL30_SCENARIO)
         .map_err(|e| Failure::Run(e.to_string()))?;
     let _ = writeln!(
         s,

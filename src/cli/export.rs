@@ -7,7 +7,7 @@
 //! shortest form that parses back to the same `f64`.
 
 use super::{Failure, write_line};
-use adcs_runtime::replay::{Recording, for_each_message};
+use adcs_recording::replay::{Recording, for_each_message};
 use clap::Args;
 use serde_json::Value;
 use std::io::Write;

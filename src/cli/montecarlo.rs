@@ -5,7 +5,7 @@
 use super::Failure;
 use adcs_montecarlo::campaign::{Campaign, Executed, McError, PlanRequest};
 use adcs_montecarlo::results::{RunState, write_atomic};
-use adcs_runtime::Recorder;
+use adcs_recording::Recorder;
 use clap::{Args, Subcommand};
 use std::path::{Path, PathBuf};
 

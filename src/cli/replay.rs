@@ -1,14 +1,16 @@
 //! `adcs replay RUN.mcap --node ads|modes|mtq|wheel:NAME [--check]` and `adcs fixtures regen`.
 //!
 //! Replay feeds one node the inputs recorded in a run and compares its outputs with the recorded
-//! ones bit for bit (see `adcs_runtime::replay` for which channels are inputs and outputs). The
+//! ones bit for bit (see `adcs_recording::replay` for which channels are inputs and outputs). The
 //! fixtures are small recordings in `tests/fixtures/` that `cargo test` replays: each
 //! `tests/fixtures/NAME.toml` scenario is recorded to `tests/fixtures/NAME.mcap` by
 //! `adcs fixtures regen`, which refuses to overwrite a recording unless `--force` is given.
 
 use super::Failure;
-use adcs_runtime::replay::{NodeSel, replay_file};
-use adcs_runtime::{Engine, Recorder, Scenario};
+use adcs_recording::Recorder;
+use adcs_recording::replay::{NodeSel, replay_file};
+use adcs_runtime::Engine;
+use adcs_scenario::Scenario;
 use clap::{Args, Subcommand};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;

@@ -7,14 +7,15 @@ use super::{Failure, plot_failure};
 use adcs_attitude::{from_thesis, rotation_angle};
 use adcs_environment::{Epoch, frames, gmst_rad};
 use adcs_messages::{ModeState, SensorFrame};
+use adcs_metrics::summary::euler123_in_lvlh_rad;
 use adcs_plot::{
     Axis, Figure, LegendPos, LineStyle, Marker, PALETTE, Panel, RefLine, Rgb, Series, Shade,
     to_png, to_svg,
 };
-use adcs_runtime::replay::{META_SCENARIO_TOML, for_each_message};
-use adcs_runtime::scenario::{Scenario, TimelineEvent};
-use adcs_runtime::summary::euler123_in_lvlh_rad;
-use adcs_runtime::views;
+use adcs_recording::format::META_SCENARIO_TOML;
+use adcs_recording::replay::for_each_message;
+use adcs_recording::views;
+use adcs_scenario::{Scenario, TimelineEvent};
 use clap::Args;
 use nalgebra::Vector3;
 use serde_json::Value;
@@ -139,11 +140,11 @@ impl Default for PendingStep {
 /// recorded every p steps. From the recording's metadata (its scenario's step count and the
 /// recorded bus period); `(1, 1)` when they are missing.
 fn thinning(path: &Path) -> (u64, u64) {
-    let Ok(Some(meta)) = adcs_runtime::mcap_read::read_metadata(path, "run") else {
+    let Ok(Some(meta)) = adcs_recording::mcap_read::read_metadata(path, "run") else {
         return (1, 1);
     };
     let every = meta
-        .get(adcs_runtime::recorder::META_BUS_EVERY_STEPS)
+        .get(adcs_recording::format::META_BUS_EVERY_STEPS)
         .and_then(|e| e.parse::<u64>().ok())
         .unwrap_or(1)
         .max(1);

@@ -1,11 +1,11 @@
 //! `adcs run`.
 
 use super::Failure;
-use adcs_runtime::requirements::RequirementResult;
-use adcs_runtime::{
-    Engine, Fanout, MISSION_SCENARIO, MISSION_SCENARIO_NAME, Metrics, Observer, Recorder,
-    RecorderThread, Scenario, StepMessages, Summary,
-};
+use adcs_metrics::requirements::RequirementResult;
+use adcs_metrics::{Metrics, Summary};
+use adcs_recording::{Fanout, Recorder, RecorderThread};
+use adcs_runtime::{Engine, Observer, StepMessages};
+use adcs_scenario::{MISSION_SCENARIO, MISSION_SCENARIO_NAME, Scenario};
 use clap::{Args, ValueEnum};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -86,7 +86,7 @@ fn wheel_execs(
                 "--wheel-exec {pair:?}: expected NAME=CMD (a wheel name and a command)"
             )));
         };
-        if adcs_runtime::roles::wheel_spec(scenario, name).is_none() {
+        if adcs_scenario::nodes::wheel_spec(scenario, name).is_none() {
             return Err(Failure::Input(format!(
                 "--wheel-exec {pair:?}: the scenario has no wheel named {name:?} (devices.wheels or an add_wheel event)"
             )));
@@ -470,7 +470,7 @@ fn requirement_lines(results: &[RequirementResult]) -> Vec<String> {
     let mut out: Vec<String> = results
         .iter()
         .map(|r| {
-            let req = adcs_runtime::requirements::Requirement {
+            let req = adcs_scenario::requirements::Requirement {
                 metric: r.metric.clone(),
                 min: r.min,
                 max: r.max,
@@ -517,8 +517,9 @@ mod ipc {
         AnnounceAction, Membership, MembershipChange, Service, WheelAnnounce,
     };
     use adcs_bus::{BusError, BusNode, RunConfig, WaitPolicy};
+    use adcs_metrics::Metrics;
     use adcs_node_common::{self as common, LAUNCHER};
-    use adcs_runtime::{Metrics, Scenario};
+    use adcs_scenario::Scenario;
     use std::os::unix::process::ExitStatusExt;
     use std::path::{Path, PathBuf};
     use std::process::{Child, Command, ExitStatus, Stdio};
@@ -745,7 +746,7 @@ mod ipc {
         /// hot-plugged) and the configuration too.
         fn spawn_wheel(
             &mut self,
-            config: &adcs_runtime::roles::WheelNodeConfig,
+            config: &adcs_scenario::nodes::WheelNodeConfig,
             live: Option<(&str, u32)>,
         ) -> Result<(), String> {
             let name = config.wheel.name.clone();
@@ -1256,7 +1257,7 @@ mod ipc {
         children: &mut Children,
         announce: &adcs_bus::Publisher<WheelAnnounce>,
         run_id: &str,
-        scenario: &adcs_runtime::Scenario,
+        scenario: &adcs_scenario::Scenario,
     ) -> (bool, String) {
         let op = req["op"].as_str().unwrap_or("");
         match op {
@@ -1299,7 +1300,7 @@ mod ipc {
                         format!("wheel name {name} is already used in run {run_id} (id {other})"),
                     );
                 }
-                let spec = match adcs_runtime::roles::live_wheel_spec(&name, id, axis) {
+                let spec = match adcs_scenario::nodes::live_wheel_spec(&name, id, axis) {
                     Ok(spec) => spec,
                     Err(e) => return (false, e),
                 };
@@ -1311,7 +1312,7 @@ mod ipc {
                     children.wheel_exec.insert(name.clone(), cmd.to_string());
                 }
                 let label = common::wheel_node_name(&name);
-                let config = adcs_runtime::roles::wheel_node_config(&spec, scenario, true);
+                let config = adcs_scenario::nodes::wheel_node_config(&spec, scenario, true);
                 if let Err(e) = children.spawn_wheel(&config, Some((&axis_text, id))) {
                     return (false, e);
                 }
@@ -1455,13 +1456,13 @@ mod ipc {
             pending_adds: Vec::new(),
         };
         for w in &s.devices.wheels {
-            children.spawn_wheel(&adcs_runtime::roles::wheel_node_config(w, s, false), None)?;
+            children.spawn_wheel(&adcs_scenario::nodes::wheel_node_config(w, s, false), None)?;
             wheels
                 .by_id
                 .insert(w.id, (w.name.clone(), WheelState::OnBus));
         }
         for e in &s.timeline {
-            if let adcs_runtime::scenario::TimelineEvent::AddWheel { wheel, .. } = e {
+            if let adcs_scenario::TimelineEvent::AddWheel { wheel, .. } = e {
                 wheels
                     .by_id
                     .entry(wheel.id)
@@ -1509,28 +1510,30 @@ mod ipc {
                         Ok(MembershipChange::Joined) => {
                             match wheels.by_id.get(&m.wheel_id).map(|w| w.1) {
                                 Some(WheelState::Planned) => {
-                                    let spec = adcs_runtime::roles::wheel_spec_by_id(s, m.wheel_id)
-                                        .ok_or_else(|| {
-                                            format!(
-                                                "step {k}: wheel id {} is not in the scenario",
-                                                m.wheel_id
-                                            )
-                                        })?;
+                                    let spec =
+                                        adcs_scenario::nodes::wheel_spec_by_id(s, m.wheel_id)
+                                            .ok_or_else(|| {
+                                                format!(
+                                                    "step {k}: wheel id {} is not in the scenario",
+                                                    m.wheel_id
+                                                )
+                                            })?;
                                     children.spawn_wheel(
-                                        &adcs_runtime::roles::wheel_node_config(spec, s, false),
+                                        &adcs_scenario::nodes::wheel_node_config(spec, s, false),
                                         None,
                                     )?;
                                 }
                                 Some(WheelState::Off) => {
                                     // Removed earlier and added again by the timeline: a new
                                     // process, once the old one (same node name) has left.
-                                    let spec = adcs_runtime::roles::wheel_spec_by_id(s, m.wheel_id)
-                                        .ok_or_else(|| {
-                                            format!(
-                                                "step {k}: wheel id {} is not in the scenario",
-                                                m.wheel_id
-                                            )
-                                        })?;
+                                    let spec =
+                                        adcs_scenario::nodes::wheel_spec_by_id(s, m.wheel_id)
+                                            .ok_or_else(|| {
+                                                format!(
+                                                    "step {k}: wheel id {} is not in the scenario",
+                                                    m.wheel_id
+                                                )
+                                            })?;
                                     let label = common::wheel_node_name(&spec.name);
                                     if !children.wait_for_exit_of(&label, l.watchdog) {
                                         return Err(format!(
@@ -1541,7 +1544,7 @@ mod ipc {
                                     // That wait was the launcher's work, not a stall.
                                     last_tick = Instant::now();
                                     children.spawn_wheel(
-                                        &adcs_runtime::roles::wheel_node_config(spec, s, false),
+                                        &adcs_scenario::nodes::wheel_node_config(spec, s, false),
                                         None,
                                     )?;
                                 }
@@ -2093,7 +2096,7 @@ mod out_lock {
 }
 
 /// The mission figures of `summary.json` (thesis ch. 12) as lines for the terminal.
-fn mission_lines(m: &adcs_runtime::mission::MissionSummary) -> Vec<String> {
+fn mission_lines(m: &adcs_metrics::mission::MissionSummary) -> Vec<String> {
     let hours = |t: Option<f64>| t.map_or("never".to_string(), |t| format!("{:.2} h", t / 3600.0));
     let at = |what: &str, t: Option<f64>| {
         t.map_or(format!("not {what}"), |t| {

@@ -2,7 +2,7 @@
 //! every table and field (`docs/scenarios.md` is its output); and the name lookup of `adcs run`.
 
 use super::{Failure, write_line};
-use adcs_runtime::scenario::Scenario;
+use adcs_scenario::Scenario;
 use clap::Subcommand;
 use std::path::{Path, PathBuf};
 
@@ -232,7 +232,7 @@ pub fn run(cmd: &ScenarioCommand) -> Result<(), Failure> {
             write_line(&mut out, format_args!("{}", resolved_toml(&s)?.trim_end()))
         }
         ScenarioCommand::Reference => {
-            let text = adcs_runtime::scenario_reference::markdown()
+            let text = adcs_scenario::reference::markdown()
                 .map_err(|e| Failure::Run(format!("building the reference: {e}")))?;
             write_line(&mut out, format_args!("{}", text.trim_end()))
         }

@@ -52,7 +52,7 @@ use adcs_environment::time::decimal_year;
 use adcs_messages::SensorFrame;
 use adcs_plant::Plant;
 use adcs_plot::{Axis, Figure, LegendPos, LineStyle, Panel, RefLine, Series};
-use adcs_runtime::scenario::Scenario;
+use adcs_scenario::Scenario;
 use clap::{Args, Subcommand};
 use nalgebra::{Matrix3, Vector3};
 use serde_json::json;
@@ -745,7 +745,7 @@ fn attitude_desat(
     max_steps: u64,
 ) -> Result<(DesatResult, f64, f64), Failure> {
     let alt_m = match &scenario.orbit {
-        adcs_runtime::scenario::OrbitSpec::SunSynchronous { altitude_km, .. } => altitude_km * 1e3,
+        adcs_scenario::OrbitSpec::SunSynchronous { altitude_km, .. } => altitude_km * 1e3,
         _ => {
             return Err(Failure::Input(
                 "attitude desaturation needs a circular sun_synchronous orbit".into(),

@@ -37,6 +37,7 @@ pub mod fp;
 pub mod modes;
 #[cfg(feature = "full")]
 pub mod mtq;
+pub mod node;
 pub mod wheel;
 
 #[cfg(feature = "full")]

@@ -2,13 +2,13 @@
 //! (`cargo run --release -p adcs-live --example view_encodings -- run.mcap`).
 //!
 //! Rewrites the recording twice with the recorder's writer options and chunking (a chunk every
-//! [`adcs_runtime::recorder::CHUNK_STEPS`] recorded `/sensors` steps): once as it is (views in
+//! [`adcs_recording::format::CHUNK_STEPS`] recorded `/sensors` steps): once as it is (views in
 //! JSON), once with `/views/tf`, `/views/scene`, `/views/ground_track` and `/views/sar_target`
 //! decoded into the SDK's `FrameTransforms`, `SceneUpdate` and `LocationFix` and encoded in
 //! protobuf. Prints the sizes of both files, the views' encoded bytes before compression and the
 //! time to write each file. Both files hold the same messages; only the views' encoding differs.
 
-use adcs_runtime::recorder::{CHUNK_BYTES, CHUNK_STEPS, COMPRESSION, COMPRESSION_LEVEL};
+use adcs_recording::format::{CHUNK_BYTES, CHUNK_STEPS, COMPRESSION, COMPRESSION_LEVEL};
 use foxglove::Encode;
 use foxglove::messages::{FrameTransforms, LocationFix, SceneUpdate};
 use std::collections::BTreeMap;

@@ -7,7 +7,7 @@
 //! (`/truth`, `/sensors`, `/wheel/ID/telemetry`, …, CDR with `ros2msg` schemas), `/membership`
 //! and `/nodes`. A client sees the same topics as a reader of the file, so the layout
 //! `foxglove/adcs.json` works with either. Message times are the simulated time, as in the file.
-//! The live view is fed by the [`adcs_runtime::Recorder`] ([`LiveSink`]), so it shows what is
+//! The live view is fed by the [`adcs_recording::Recorder`] ([`LiveSink`]), so it shows what is
 //! recorded: on runs whose bus messages are decimated (`[recording] bus_period_s`, the default
 //! beyond 6 h) the bus channels come at that period, the views at theirs.
 //!
@@ -25,11 +25,11 @@
 //!
 //! # Late clients
 //! The scene (`/views/scene`) is written seldom (on changes, and every
-//! [`adcs_runtime::views::SCENE_PERIOD_S`]); its last message is sent again, with its original
+//! [`adcs_recording::views::SCENE_PERIOD_S`]); its last message is sent again, with its original
 //! time, after a client subscribes to it ([`LATCHED_TOPICS`]), so the 3D panel of a client that
 //! connects mid-run shows the spacecraft at once.
 
-use adcs_runtime::recorder::LiveSink;
+use adcs_recording::recorder::LiveSink;
 use foxglove::websocket::{ChannelView, Client, ServerListener};
 use foxglove::{Context, PartialMetadata, RawChannel, Schema, WebSocketServerHandle};
 use std::collections::BTreeMap;

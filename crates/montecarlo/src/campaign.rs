@@ -22,7 +22,10 @@ use crate::results::{
 };
 use crate::seed::{campaign_id, run_seed};
 use crate::spec::CampaignSpec;
-use adcs_runtime::{Engine, Fanout, Metrics, Observer, Scenario};
+use adcs_metrics::Metrics;
+use adcs_recording::Fanout;
+use adcs_runtime::{Engine, Observer};
+use adcs_scenario::Scenario;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -149,12 +152,12 @@ fn load_parts(
         McError::Input(format!("{spec_file}: {prefix}dispersions[{i}].target: {m}"))
     })?;
     let mut columns = metric_columns(&spec.metrics);
-    columns.extend(adcs_runtime::requirements::metric_names(&scenario));
+    columns.extend(adcs_scenario::requirements::metric_names(&scenario));
     for (i, m) in spec.metrics.run_metrics.iter().enumerate() {
         if !columns.contains(m) {
             return Err(McError::Input(format!(
                 "{spec_file}: {prefix}metrics.run_metrics[{i}]: `{m}` is not a run metric of the scenario; expected one of {}",
-                adcs_runtime::requirements::metric_names(&scenario).join(", ")
+                adcs_scenario::requirements::metric_names(&scenario).join(", ")
             )));
         }
     }

@@ -45,8 +45,8 @@
 
 use crate::seed::fnv1a64;
 use crate::spec::{Apply, DispersionSpec, Distribution};
-use adcs_runtime::Scenario;
-use adcs_runtime::scenario::{FailureMode, TimelineEvent};
+use adcs_scenario::Scenario;
+use adcs_scenario::{FailureMode, TimelineEvent};
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -690,12 +690,10 @@ fn pin_belief(target: &Target, s: &mut Scenario) {
             if let Some(w) = s.devices.wheels.get(*i).cloned()
                 && !s.knowledge.wheels.iter().any(|b| b.name == w.name)
             {
-                s.knowledge
-                    .wheels
-                    .push(adcs_runtime::scenario::WheelBelief {
-                        name: w.name,
-                        axis: w.axis,
-                    });
+                s.knowledge.wheels.push(adcs_scenario::WheelBelief {
+                    name: w.name,
+                    axis: w.axis,
+                });
             }
         }
         _ => {}
@@ -899,7 +897,7 @@ pub fn dispersed_scenario(
 mod tests {
     use super::*;
     use crate::spec::CampaignSpec;
-    use adcs_runtime::{ROLL30_SCENARIO, ROLL30_SCENARIO_NAME};
+    use adcs_scenario::{ROLL30_SCENARIO, ROLL30_SCENARIO_NAME};
 
     fn nominal() -> Scenario {
         Scenario::parse(ROLL30_SCENARIO_NAME, ROLL30_SCENARIO).unwrap()
@@ -1120,7 +1118,7 @@ mod tests {
         assert_eq!(j[1][1], base.spacecraft.inertia_deployed_kg_m2[1][1] * 1.1);
         // The dispersed scenario still validates (its [knowledge] names a real wheel etc.).
         let text = toml::to_string(&s).unwrap();
-        adcs_runtime::Scenario::parse("dispersed.toml", &text).unwrap();
+        adcs_scenario::Scenario::parse("dispersed.toml", &text).unwrap();
         // Only the inertia and the axes have a belief.
         assert!(
             resolved(&one(

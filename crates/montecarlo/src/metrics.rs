@@ -20,10 +20,11 @@
 use crate::spec::{CampaignSpec, MetricsSpec};
 use crate::stats::percentile;
 use adcs_messages::{WheelCommand, WheelTelemetry};
-use adcs_runtime::Scenario;
-use adcs_runtime::requirements::run_metrics;
-use adcs_runtime::summary::{Sample, Summary};
-use adcs_runtime::{Metrics, Observer, StepMessages};
+use adcs_metrics::Metrics;
+use adcs_metrics::requirements::run_metrics;
+use adcs_metrics::summary::{Sample, Summary};
+use adcs_runtime::{Observer, StepMessages};
+use adcs_scenario::Scenario;
 use nalgebra::Vector3;
 
 /// The wheel-side figures the runtime's [`Metrics`] does not keep.
@@ -91,7 +92,7 @@ pub fn metric_columns(spec: &MetricsSpec) -> Vec<String> {
     c
 }
 
-/// The run metrics of `adcs_runtime::requirements` that `[metrics] run_metrics` or a
+/// The run metrics of `adcs_metrics::requirements` that `[metrics] run_metrics` or a
 /// requirement names and the campaign's own columns do not have (for a mission:
 /// `sar1_max_pointing_error_deg`, …), in that order.
 pub fn run_metric_columns(spec: &CampaignSpec) -> Vec<String> {
@@ -219,7 +220,7 @@ mod tests {
         }
         let wheels = WheelFigures::default();
         let cols = all_metric_columns(&spec);
-        let scenario = Scenario::parse("roll30", adcs_runtime::ROLL30_SCENARIO).unwrap();
+        let scenario = Scenario::parse("roll30", adcs_scenario::ROLL30_SCENARIO).unwrap();
         let v = evaluate(&spec, &scenario, &m, &wheels, true);
         assert_eq!(cols.len(), v.len());
         let get = |n: &str| v[cols.iter().position(|c| c == n).unwrap()];

@@ -27,7 +27,7 @@ use serde::Deserialize;
 
 /// A campaign specification could not be used: the same error (file, line and column, or
 /// field) as a scenario's.
-pub use adcs_runtime::ScenarioError as SpecError;
+pub use adcs_scenario::ScenarioError as SpecError;
 
 /// How a sample combines with the scenario's nominal value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
@@ -64,7 +64,7 @@ pub struct DispersionSpec {
     #[serde(default)]
     pub apply: Apply,
     /// Failure mode of a `timeline.fail_wheel[...]` target (`unpowered` default, or `stuck`).
-    pub mode: Option<adcs_runtime::scenario::FailureMode>,
+    pub mode: Option<adcs_scenario::FailureMode>,
 }
 
 /// A distribution, checked.
@@ -101,7 +101,7 @@ pub struct MetricsSpec {
     pub estimation_windows_s: Vec<[f64; 2]>,
     /// Percentiles (0–100) taken in every window.
     pub percentiles: Vec<f64>,
-    /// Run metrics of `adcs_runtime::requirements` to tabulate as columns (for a mission:
+    /// Run metrics of `adcs_metrics::requirements` to tabulate as columns (for a mission:
     /// `detumbled_h`, `battery_min_level`, …); those a requirement names are added anyway.
     pub run_metrics: Vec<String>,
 }
@@ -120,7 +120,7 @@ impl Default for MetricsSpec {
 }
 
 /// One requirement: the same form as a scenario's `[[requirements]]` (one type, one check).
-pub use adcs_runtime::requirements::Requirement;
+pub use adcs_scenario::requirements::Requirement;
 
 /// A whole campaign specification.
 #[derive(Debug, Clone, PartialEq, Default, Deserialize)]

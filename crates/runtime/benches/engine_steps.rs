@@ -4,7 +4,7 @@
 //! the heap allocations per step (a counting global allocator).
 
 use adcs_runtime::engine::{Engine, Observer, StepMessages};
-use adcs_runtime::scenario::Scenario;
+use adcs_scenario::Scenario;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
@@ -52,9 +52,9 @@ fn main() {
         .find_map(|a| a.parse().ok())
         .unwrap_or(600.0);
     // `ftz`: flush subnormals to zero as `adcs run` and every node process do
-    // (`adcs_runtime::fp`); without it the run shows what IEEE subnormal arithmetic costs.
+    // (`adcs_fsw::fp`); without it the run shows what IEEE subnormal arithmetic costs.
     if std::env::args().any(|a| a == "ftz") {
-        adcs_runtime::fp::flush_subnormals_to_zero();
+        adcs_fsw::fp::flush_subnormals_to_zero();
     }
     let mut scenario = Scenario::parse("bench_rw_pd.toml", SCENARIO).expect("scenario");
     scenario.simulation.duration_s = steps * scenario.simulation.dt_s;

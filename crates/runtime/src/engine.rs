@@ -16,7 +16,7 @@
 //! 5. each wheel node `l`, in id order, computes `WheelCommand_l(k)` and `WheelStatus_l(k)` from
 //!    `AttitudeBus(k)`, its own `WheelTelemetry_l(k)` and `ModeState(k)`. No wheel sees another's
 //!    state; the `registry` distribution law also reads the `(id, axis)` of every
-//!    `WheelStatus(k−1)` (empty at step 0; the in-process engine only).
+//!    `WheelStatus(k−1)` (empty at a node's first step).
 //! 6. mtq computes `DipoleCommand(k)` from `SensorFrame(k)`, `AttitudeBus(k)`, every
 //!    `WheelStatus(k)` and `ModeState(k)`.
 //! 7. plant applies the device requests of `ModeState(k)` (powers, deployment; the full mode
@@ -24,15 +24,23 @@
 //!
 //! Inputs are matched by step number; nothing reads "the latest sample". Sums over wheels run
 //! in id order. Randomness lives only in the plant, seeded from (scenario seed, device id).
+//!
+//! Each flight-software node reads its inputs through [`Node::step_from`] from an
+//! `EngineSource` of the step: what it reads is declared once, beside the node
+//! (`adcs_fsw::node`), and the node processes and `adcs replay` read the same through their own
+//! sources. A node asking for an input the causal order has not computed yet is an error, not a
+//! stale value.
 
 use crate::roles::{AdsRole, ModesRole, MtqRole, PlantEvents, PlantRole, WheelRole};
-use crate::scenario::Scenario;
+use adcs_fsw::node::{Node, StepFailed, StepSource};
+use adcs_fsw::wheel::RegistryEntry;
 use adcs_messages::contract::{self, NodeKind};
 use adcs_messages::{
     AttitudeBus, DipoleCommand, Membership, ModeState, SensorFrame, Truth, WheelCommand,
     WheelStatus, WheelTelemetry,
 };
 use adcs_plant::{Device, Plant};
+use adcs_scenario::Scenario;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The order in which the nodes compute a step, from the node contract (computed once).
@@ -101,7 +109,7 @@ pub struct Engine {
     /// status, and the registry read from `last_status`.
     commands: Vec<WheelCommand>,
     status: Vec<WheelStatus>,
-    registry: Vec<(u32, [f64; 3])>,
+    registry: Vec<RegistryEntry>,
 }
 
 impl Engine {
@@ -134,7 +142,7 @@ impl Engine {
         Ok(engine)
     }
 
-    fn start_wheel_node(&mut self, spec: &crate::scenario::WheelSpec) -> Result<(), RunError> {
+    fn start_wheel_node(&mut self, spec: &adcs_scenario::WheelSpec) -> Result<(), RunError> {
         let node = crate::roles::wheel_role(spec, &self.scenario)?;
         let pos = self.wheels.partition_point(|w| w.id() < spec.id);
         self.wheels.insert(pos, node);
@@ -159,11 +167,25 @@ impl Engine {
         let mut attitude = None;
         let mut modes = None;
         let mut dipole = None;
-        let missing = |what: &str, kind: NodeKind| {
-            RunError::Step(format!(
-                "step {k}: {kind:?} needs {what}, which the node contract orders after it"
-            ))
-        };
+        // What the nodes before one computed at this step, and what was kept from the last:
+        // each node reads from it what the contract declares (`Node::step_from`).
+        macro_rules! source {
+            ($kind:expr, $statuses:expr, $registry:expr) => {
+                EngineSource {
+                    k,
+                    kind: $kind,
+                    sensed: sensed.as_ref(),
+                    attitude: attitude.as_ref(),
+                    modes: modes.as_ref(),
+                    last_modes: self.last_modes.as_ref(),
+                    last_dipole: self.last_dipole.as_ref(),
+                    statuses: $statuses,
+                    registry: $registry,
+                }
+            };
+        }
+        // This step's statuses exist once every wheel stepped (the buffer holds older ones before).
+        let mut wheels_done = false;
         for &kind in CAUSAL_ORDER.iter() {
             match kind {
                 NodeKind::Plant => {
@@ -175,56 +197,28 @@ impl Engine {
                     sensed = Some(self.plant.sense()?);
                 }
                 NodeKind::Ads => {
-                    let (sensors, _, truth) = sensed
-                        .as_ref()
-                        .ok_or_else(|| missing("SensorFrame", kind))?;
-                    attitude = Some(self.ads.step(
-                        k,
-                        sensors,
-                        Some(truth),
-                        self.last_modes.as_ref(),
-                        self.last_dipole.as_ref(),
-                    )?);
+                    attitude = Some(self.ads.step_from(k, &mut source!(kind, None, &[]))?);
                 }
                 NodeKind::Modes => {
-                    let (sensors, _, _) = sensed
-                        .as_ref()
-                        .ok_or_else(|| missing("SensorFrame", kind))?;
-                    let attitude = attitude
-                        .as_ref()
-                        .ok_or_else(|| missing("AttitudeBus", kind))?;
-                    modes = Some(self.modes.step(k, sensors, attitude));
+                    modes = Some(self.modes.step_from(k, &mut source!(kind, None, &[]))?);
                 }
                 NodeKind::Wheel => {
-                    let (_, telemetry, _) = sensed
-                        .as_ref()
-                        .ok_or_else(|| missing("WheelTelemetry", kind))?;
-                    let attitude = attitude
-                        .as_ref()
-                        .ok_or_else(|| missing("AttitudeBus", kind))?;
-                    let modes = modes.as_ref().ok_or_else(|| missing("ModeState", kind))?;
-                    self.commands.clear();
-                    self.status.clear();
                     self.registry.clear();
                     self.registry
                         .extend(self.last_status.iter().map(|s| (s.wheel_id, s.axis_b)));
+                    self.commands.clear();
+                    self.status.clear();
+                    let mut source = source!(kind, None, &self.registry);
                     for wheel in &mut self.wheels {
-                        let own = telemetry.iter().find(|t| t.wheel_id == wheel.id());
-                        let (command, report) =
-                            wheel.step_with_registry(k, attitude, own, modes, Some(&self.registry));
+                        let (command, report) = wheel.step_from(k, &mut source)?;
                         self.commands.push(command);
                         self.status.push(report);
                     }
+                    wheels_done = true;
                 }
                 NodeKind::Mtq => {
-                    let (sensors, _, _) = sensed
-                        .as_ref()
-                        .ok_or_else(|| missing("SensorFrame", kind))?;
-                    let attitude = attitude
-                        .as_ref()
-                        .ok_or_else(|| missing("AttitudeBus", kind))?;
-                    let modes = modes.as_ref().ok_or_else(|| missing("ModeState", kind))?;
-                    dipole = Some(self.mtq.step(k, sensors, attitude, &self.status, modes));
+                    let mut source = source!(kind, wheels_done.then_some(&self.status[..]), &[]);
+                    dipole = Some(self.mtq.step_from(k, &mut source)?);
                 }
                 // They compute nothing (observers).
                 NodeKind::Recorder | NodeKind::Launcher => {}
@@ -276,6 +270,117 @@ impl Engine {
             self.step(observer)?;
         }
         Ok(self.plant.step_number())
+    }
+}
+
+/// The engine's messages of one step, as a node reads them ([`StepSource`]): those computed
+/// earlier in the step (in the contract's causal order) and those kept from the previous one.
+struct EngineSource<'a> {
+    k: u64,
+    /// The node being stepped (named when it asks for an input not yet computed).
+    kind: NodeKind,
+    sensed: Option<&'a (SensorFrame, Vec<WheelTelemetry>, Truth)>,
+    attitude: Option<&'a AttitudeBus>,
+    modes: Option<&'a ModeState>,
+    last_modes: Option<&'a ModeState>,
+    last_dipole: Option<&'a DipoleCommand>,
+    /// This step's `WheelStatus`, once every wheel has stepped.
+    statuses: Option<&'a [WheelStatus]>,
+    /// The registry of this step (the `(id, axis)` of every `WheelStatus(k−1)`).
+    registry: &'a [RegistryEntry],
+}
+
+impl EngineSource<'_> {
+    /// The input `what` of step `step`: this step's `current`, or the previous step's `last`.
+    fn pick<T: Clone>(
+        &self,
+        what: &str,
+        step: u64,
+        current: Option<&T>,
+        last: Option<&T>,
+    ) -> Result<T, RunError> {
+        let found = if step == self.k {
+            current
+        } else if step + 1 == self.k {
+            last
+        } else {
+            None
+        };
+        found.cloned().ok_or_else(|| {
+            RunError::Step(format!(
+                "step {}: {:?} needs {what} of step {step}, which the node contract orders after it",
+                self.k, self.kind
+            ))
+        })
+    }
+}
+
+impl StepSource for EngineSource<'_> {
+    type Error = RunError;
+
+    fn sensors(&mut self, step: u64) -> Result<SensorFrame, RunError> {
+        self.pick("SensorFrame", step, self.sensed.map(|s| &s.0), None)
+    }
+
+    fn truth(&mut self, step: u64) -> Result<Truth, RunError> {
+        self.pick("Truth", step, self.sensed.map(|s| &s.2), None)
+    }
+
+    fn attitude(&mut self, step: u64) -> Result<AttitudeBus, RunError> {
+        self.pick("AttitudeBus", step, self.attitude, None)
+    }
+
+    fn modes(&mut self, step: u64) -> Result<ModeState, RunError> {
+        self.pick("ModeState", step, self.modes, self.last_modes)
+    }
+
+    fn dipole(&mut self, step: u64) -> Result<DipoleCommand, RunError> {
+        self.pick("DipoleCommand", step, None, self.last_dipole)
+    }
+
+    fn wheel_telemetry(
+        &mut self,
+        wheel_id: u32,
+        step: u64,
+    ) -> Result<Option<WheelTelemetry>, RunError> {
+        match self.sensed {
+            Some((_, telemetry, _)) if step == self.k => {
+                Ok(telemetry.iter().find(|t| t.wheel_id == wheel_id).cloned())
+            }
+            _ => Err(RunError::Step(format!(
+                "step {}: {:?} needs WheelTelemetry of step {step}, which the node contract \
+                 orders after it",
+                self.k, self.kind
+            ))),
+        }
+    }
+
+    fn wheel_statuses(&mut self, step: u64) -> Result<&[WheelStatus], RunError> {
+        match self.statuses {
+            Some(s) if step == self.k => Ok(s),
+            _ => Err(RunError::Step(format!(
+                "step {}: {:?} needs WheelStatus of step {step}, which the node contract orders \
+                 after it",
+                self.k, self.kind
+            ))),
+        }
+    }
+
+    fn wheel_registry(&mut self, step: u64) -> Result<&[RegistryEntry], RunError> {
+        if step == self.k {
+            Ok(self.registry)
+        } else {
+            Err(RunError::Step(format!(
+                "step {}: the registry of step {step} asked at step {}",
+                self.k, self.k
+            )))
+        }
+    }
+}
+
+impl From<StepFailed> for RunError {
+    fn from(e: StepFailed) -> Self {
+        RunError::Step(e.0)
     }
 }
 

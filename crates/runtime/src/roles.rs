@@ -3,7 +3,7 @@
 //! ipc` (crates `nodes/*`), so both transports run the very same code.
 //!
 //! Each role wraps one node of `adcs-fsw` (or the plant) together with what the scenario says
-//! about it: its configuration (built from the scenario by the functions here, once) and the
+//! about it: its configuration (built from the scenario once, by [`adcs_scenario::nodes`]) and the
 //! timeline events that concern it. A role has a `step` that takes the role's inputs of step `k`
 //! as plain values and returns its outputs; how the inputs arrive (a direct call, or a shared-memory
 //! sample matched by step number) is the transport's business. The causal order of a step is
@@ -15,263 +15,25 @@
 //! a [`Membership`] record; the ads role applies the flight-software events (new target attitude,
 //! inertia estimate after deployment). Both read the same timeline with the same
 //! [`Scenario::event_step`], so an event takes effect at the same step boundary in both.
-//!
-//! # Limitations
-//! - A wheel name is added or removed at most once per run ([`wheel_node_span`] uses the first
-//!   `add_wheel` and the first `remove_wheel` of a name).
 
-use crate::engine::RunError;
-use crate::scenario::{FailureMode, Navigation, Scenario, TimelineEvent, WheelSpec};
+use crate::RunError;
 use adcs_actuators::wheel::WheelHealth;
-use adcs_fsw::ads::{AdsInputs, GainsConfig, Navigation as FswNavigation, TargetConfig};
+use adcs_fsw::ads::{AdsInputs, GainsConfig};
 use adcs_fsw::modes::ModesInputs;
-use adcs_fsw::mtq::{DetumbleConfig, MtqInputs};
-pub use adcs_fsw::wheel::WheelNodeConfig;
-use adcs_fsw::{
-    AdsConfig, AdsNode, MainMode, ModesConfig, ModesNode, MtqConfig, MtqNode, WheelConfig,
-};
+use adcs_fsw::mtq::MtqInputs;
+use adcs_fsw::node::{Node, StepFailed, StepSource};
+use adcs_fsw::{AdsNode, ModesNode, MtqNode};
+use adcs_messages::contract::NodeKind;
 use adcs_messages::{
     AttitudeBus, DipoleCommand, Membership, MembershipChange, ModeState, SensorFrame, Truth,
     WheelCommand, WheelStatus, WheelTelemetry, encode_name,
 };
 use adcs_plant::Plant;
+use adcs_scenario::nodes::{
+    ads_config, modes_config, mtq_config, wheel_config, wheel_spec, wheel_spec_by_id,
+};
+use adcs_scenario::{FailureMode, Navigation, Scenario, TimelineEvent, WheelSpec};
 use nalgebra::{Matrix3, Vector3};
-
-/// The ads configuration of a scenario: start epoch, navigation, estimator, the inertia estimate
-/// of the initial (stowed or deployed) configuration, LVLH target and PD gains.
-pub fn ads_config(scenario: &Scenario) -> AdsConfig {
-    // What the flight software believes ([knowledge]), not the plant's truth.
-    let inertia = scenario.believed_inertia_kg_m2(scenario.spacecraft.deployed);
-    let [roll, pitch, yaw] = scenario.control.target_euler123_deg.map(f64::to_radians);
-    AdsConfig {
-        start_epoch_utc: scenario.simulation.start_utc.clone(),
-        navigation: match scenario.control.navigation {
-            Navigation::Mekf => FswNavigation::Mekf,
-            Navigation::Perfect => FswNavigation::Perfect,
-        },
-        estimator: adcs_fsw::ads::EstimatorConfig {
-            magnetic_model: scenario.environment.magnetic_model,
-            albedo_reflectance: scenario.environment.albedo_reflectance,
-            ..Default::default()
-        },
-        inertia_estimate_kg_m2: inertia,
-        target: match scenario.control.target_q_bi {
-            Some(q_bi) => TargetConfig::Inertial { q_bi },
-            None => TargetConfig::Lvlh {
-                roll_rad: roll,
-                pitch_rad: pitch,
-                yaw_rad: yaw,
-            },
-        },
-        gains: GainsConfig::Explicit {
-            omega_n_rad_s: scenario.control.omega_n_rad_s,
-            zeta: scenario.control.zeta,
-        },
-        regulation_on: true,
-        max_epsilon_for_regulation: None,
-    }
-}
-
-/// The mode manager's configuration: the run starts in pointing mode.
-pub fn modes_config() -> ModesConfig {
-    ModesConfig {
-        initial_mode: MainMode::Pointing,
-        ..ModesConfig::default()
-    }
-}
-
-/// The magnetorquer node's configuration: the detumbling law and gain of `[control.detumble]`
-/// and the coil limits of `[devices.magnetorquers]` (defaults: B-dot, k = 8.3765e-3 N m s, the
-/// Infante coils 0.52, 0.52, 1.0 A·m²), on the 2 s / 2 s / 1 s duty cycle of thesis §10.3.
-pub fn mtq_config(scenario: &Scenario) -> MtqConfig {
-    let d = &scenario.control.detumble;
-    MtqConfig {
-        detumble: DetumbleConfig {
-            law: d.law,
-            k_nms: d.k_nms,
-            rate_factor: d.rate_factor,
-            epsilon: d.epsilon,
-            omega_max_rad_s: d.omega_max_deg_s.to_radians(),
-            rate_input: d.rate_input,
-        },
-        desaturation: Default::default(),
-        max_dipole_am2: scenario.devices.magnetorquers.max_dipole_am2,
-        measure_s: 2.0,
-        actuate_s: 2.0,
-        dither_s: 1.0,
-    }
-}
-
-/// The wheel node's configuration of one wheel: its own axis and limits only (docs/design-notes.md §4).
-pub fn wheel_config(spec: &WheelSpec, scenario: &Scenario) -> WheelConfig {
-    let hw = Scenario::wheel_hardware(spec);
-    WheelConfig {
-        id: spec.id,
-        name: spec.name.clone(),
-        axis_b: scenario.believed_wheel_axis(spec).into_inner().into(),
-        spin_inertia_kg_m2: hw.params.rotor_inertia_kg_m2,
-        max_torque_nm: hw.params.current_limit_a * hw.params.torque_constant_nm_per_a,
-        max_momentum_nms: hw.params.max_momentum_nms(),
-        distribution: spec.distribution,
-        // What a central allocator designed for the scenario's initial wheels would know (used
-        // by the `pseudo_inverse` law only).
-        design_assembly: {
-            let mut list: Vec<(u32, [f64; 3])> = scenario
-                .devices
-                .wheels
-                .iter()
-                .map(|w| (w.id, scenario.believed_wheel_axis(w).into_inner().into()))
-                .collect();
-            list.sort_by_key(|(id, _)| *id);
-            list
-        },
-        momentum_management: adcs_fsw::wheel::MomentumManagementConfig {
-            enabled: scenario.control.momentum_management,
-            ..Default::default()
-        },
-        blind_max_rate_rad_s: adcs_fsw::wheel::BLIND_MAX_RATE_RAD_S,
-    }
-}
-
-/// Every wheel the scenario mentions (initial ones, then added ones in timeline order).
-fn all_wheel_specs(scenario: &Scenario) -> impl Iterator<Item = &WheelSpec> {
-    scenario
-        .devices
-        .wheels
-        .iter()
-        .chain(scenario.timeline.iter().filter_map(|e| match e {
-            TimelineEvent::AddWheel { wheel, .. } => Some(wheel),
-            _ => None,
-        }))
-}
-
-/// The spec of the wheel named `name` (initial or added by the timeline).
-pub fn wheel_spec<'a>(scenario: &'a Scenario, name: &str) -> Option<&'a WheelSpec> {
-    all_wheel_specs(scenario).find(|w| w.name == name)
-}
-
-/// The spec of the wheel with id `id` (initial or added by the timeline).
-pub fn wheel_spec_by_id(scenario: &Scenario, id: u32) -> Option<&WheelSpec> {
-    all_wheel_specs(scenario).find(|w| w.id == id)
-}
-
-/// Relative tolerance of the announced hardware against the table 7 wheel: the figures are the
-/// same `f64` computations on both sides, so only a different wheel fails it.
-const ANNOUNCE_REL_TOL: f64 = 1e-9;
-
-/// The spec of a wheel added live (`adcs wheel add`): the table 7 wheel (default parameters), at
-/// rest, on `axis` (normalised).
-///
-/// # Errors
-/// A name that does not fit the bus encoding, or an axis that is not finite and non-zero.
-pub fn live_wheel_spec(name: &str, id: u32, axis: [f64; 3]) -> Result<WheelSpec, String> {
-    // It names the wheel's node process and its log lines: printable, not blank.
-    if name.trim().is_empty() || name.chars().any(char::is_control) {
-        return Err(format!(
-            "wheel name {name:?}: expected a non-blank name without control characters"
-        ));
-    }
-    encode_name(name).map_err(|e| format!("wheel name {name:?}: {e}"))?;
-    let v = Vector3::from(axis);
-    // The norm must be finite too: 1e308 components overflow it and normalise to a zero axis.
-    if !(v.iter().all(|c| c.is_finite()) && v.norm().is_finite() && v.norm() > 0.0) {
-        return Err(format!(
-            "wheel axis {axis:?}: expected a finite, non-zero vector"
-        ));
-    }
-    let u = v.normalize();
-    Ok(WheelSpec {
-        name: name.to_string(),
-        id,
-        axis: [u.x, u.y, u.z],
-        initial_speed_rpm: 0.0,
-        params: None,
-        distribution: Default::default(),
-    })
-}
-
-/// The `WheelAnnounce` of a joining (`Join`) or leaving (`Leave`) wheel: its hardware as its node
-/// knows it ([`wheel_config`]). `requested_step` 0 means "the next step boundary".
-pub fn wheel_announce(
-    spec: &WheelSpec,
-    scenario: &Scenario,
-    action: adcs_messages::AnnounceAction,
-) -> adcs_messages::WheelAnnounce {
-    adcs_fsw::wheel::config_announce(&wheel_config(spec, scenario), action)
-}
-
-/// The spec of a wheel from its `Join` announcement (the inverse of [`wheel_announce`] for a
-/// [`live_wheel_spec`]).
-///
-/// # Errors
-/// An invalid announcement or name, or hardware other than the table 7 wheel (the announcement
-/// does not carry a full motor model: only the table 7 wheel can be hot-plugged).
-pub fn spec_from_announce(
-    a: &adcs_messages::WheelAnnounce,
-    scenario: &Scenario,
-) -> Result<WheelSpec, String> {
-    if a.valid & adcs_messages::WheelAnnounce::VALID_ANNOUNCE == 0 {
-        return Err("announcement without VALID_ANNOUNCE".into());
-    }
-    let name = a.name_str().map_err(|e| format!("announced name: {e}"))?;
-    let spec = live_wheel_spec(name, a.wheel_id, a.axis_b)?;
-    let expected = wheel_config(&spec, scenario);
-    let close = |x: f64, y: f64| (x - y).abs() <= ANNOUNCE_REL_TOL * y.abs().max(f64::MIN_POSITIVE);
-    if !(close(a.spin_inertia_kg_m2, expected.spin_inertia_kg_m2)
-        && close(a.max_torque_nm, expected.max_torque_nm)
-        && close(a.max_momentum_nms, expected.max_momentum_nms))
-    {
-        return Err(format!(
-            "wheel {name:?}: announced J = {} kg·m², τmax = {} N·m, hmax = {} N·m·s; only the \
-             table 7 wheel (J = {} kg·m², τmax = {} N·m, hmax = {} N·m·s) can be hot-plugged",
-            a.spin_inertia_kg_m2,
-            a.max_torque_nm,
-            a.max_momentum_nms,
-            expected.spin_inertia_kg_m2,
-            expected.max_torque_nm,
-            expected.max_momentum_nms
-        ));
-    }
-    Ok(spec)
-}
-
-/// The steps during which a wheel's node is on the bus: `start_step..end_step`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct WheelSpan {
-    /// First step the node computes (0, or the step of its `add_wheel`).
-    pub start_step: u64,
-    /// First step it no longer computes (its `remove_wheel`, else the scenario's step count).
-    pub end_step: u64,
-}
-
-/// When the node of wheel `name` is on the bus (`None`: the scenario has no such wheel).
-pub fn wheel_node_span(scenario: &Scenario, name: &str) -> Option<WheelSpan> {
-    let initial = scenario.devices.wheels.iter().any(|w| w.name == name);
-    let added = scenario.timeline.iter().find_map(|e| match e {
-        TimelineEvent::AddWheel { t_s, wheel } if wheel.name == name => Some(*t_s),
-        _ => None,
-    });
-    let start_step = if initial {
-        0
-    } else {
-        scenario.event_step(added?)
-    };
-    let end_step = scenario
-        .timeline
-        .iter()
-        .find_map(|e| match e {
-            TimelineEvent::RemoveWheel { t_s, wheel } if wheel == name => {
-                Some(scenario.event_step(*t_s))
-            }
-            _ => None,
-        })
-        .unwrap_or(scenario.steps())
-        .min(scenario.steps());
-    Some(WheelSpan {
-        start_step,
-        end_step: end_step.max(start_step),
-    })
-}
 
 /// Walks the timeline: the events due at a step, each exactly once.
 #[derive(Debug, Clone, Default)]
@@ -796,7 +558,7 @@ impl ModesRole {
 }
 
 /// One wheel's node (the flight software's own type: a wheel process builds it without the
-/// scenario, from its [`WheelNodeConfig`]).
+/// scenario, from its [`WheelNodeConfig`](adcs_fsw::wheel::WheelNodeConfig)).
 pub use adcs_fsw::wheel::WheelRole;
 
 /// Builds the node of one wheel of the scenario ([`wheel_config`]).
@@ -806,28 +568,6 @@ pub use adcs_fsw::wheel::WheelRole;
 pub fn wheel_role(spec: &WheelSpec, scenario: &Scenario) -> Result<WheelRole, RunError> {
     WheelRole::new(&wheel_config(spec, scenario))
         .map_err(|e| RunError::Setup(format!("wheel {}: {e}", spec.name)))
-}
-
-/// What the process of wheel `spec` is given (`adcs-wheel --config`): its node configuration,
-/// its steps on the bus ([`wheel_node_span`]; `live`: a hot-plugged wheel, which joins when the
-/// plant takes it) and the run's deployment.
-pub fn wheel_node_config(spec: &WheelSpec, scenario: &Scenario, live: bool) -> WheelNodeConfig {
-    let span = wheel_node_span(scenario, &spec.name);
-    WheelNodeConfig {
-        wheel: wheel_config(spec, scenario),
-        start_step: if live {
-            None
-        } else {
-            Some(span.map_or(0, |s| s.start_step))
-        },
-        end_step: if live {
-            scenario.steps()
-        } else {
-            span.map_or(scenario.steps(), |s| s.end_step)
-        },
-        run_steps: scenario.steps(),
-        deployment: scenario.deployment(),
-    }
 }
 
 /// The magnetorquer node.
@@ -871,10 +611,73 @@ impl MtqRole {
     }
 }
 
+impl Node for AdsRole {
+    const KIND: NodeKind = NodeKind::Ads;
+    type Outputs = AttitudeBus;
+
+    /// `SensorFrame(k)`, `Truth(k)` under perfect navigation, `ModeState(k−1)` and
+    /// `DipoleCommand(k−1)` (none at step 0).
+    fn step_from<S: StepSource>(
+        &mut self,
+        k: u64,
+        source: &mut S,
+    ) -> Result<AttitudeBus, S::Error> {
+        let sensors = source.sensors(k)?;
+        let truth = if self.needs_truth() {
+            Some(source.truth(k)?)
+        } else {
+            None
+        };
+        let (last_modes, last_dipole) = match k.checked_sub(1) {
+            Some(p) => (Some(source.modes(p)?), Some(source.dipole(p)?)),
+            None => (None, None),
+        };
+        self.step(
+            k,
+            &sensors,
+            truth.as_ref(),
+            last_modes.as_ref(),
+            last_dipole.as_ref(),
+        )
+        .map_err(|e| StepFailed(e.to_string()).into())
+    }
+}
+
+impl Node for ModesRole {
+    const KIND: NodeKind = NodeKind::Modes;
+    type Outputs = ModeState;
+
+    /// `SensorFrame(k)` and `AttitudeBus(k)`.
+    fn step_from<S: StepSource>(&mut self, k: u64, source: &mut S) -> Result<ModeState, S::Error> {
+        let sensors = source.sensors(k)?;
+        let attitude = source.attitude(k)?;
+        Ok(self.step(k, &sensors, &attitude))
+    }
+}
+
+impl Node for MtqRole {
+    const KIND: NodeKind = NodeKind::Mtq;
+    type Outputs = DipoleCommand;
+
+    /// `SensorFrame(k)`, `AttitudeBus(k)`, `ModeState(k)` and every wheel node's `WheelStatus(k)`.
+    fn step_from<S: StepSource>(
+        &mut self,
+        k: u64,
+        source: &mut S,
+    ) -> Result<DipoleCommand, S::Error> {
+        let sensors = source.sensors(k)?;
+        let attitude = source.attitude(k)?;
+        let modes = source.modes(k)?;
+        let wheels = source.wheel_statuses(k)?;
+        Ok(self.step(k, &sensors, &attitude, wheels, &modes))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::ROLL30_SCENARIO;
+    use adcs_scenario::ROLL30_SCENARIO;
+    use adcs_scenario::nodes::{live_wheel_spec, spec_from_announce, wheel_announce};
 
     const SWAP: &str = include_str!("../../../scenarios/wheel_swap.toml");
 
@@ -920,33 +723,6 @@ mod tests {
         );
         let e = Scenario::parse("bad", &bad).unwrap_err().to_string();
         assert!(e.contains("knowledge.wheels[0].name"), "{e}");
-    }
-
-    #[test]
-    fn wheel_spans_follow_the_timeline_at_step_boundaries() {
-        let s = Scenario::parse("wheel_swap.toml", SWAP).unwrap();
-        // remove_wheel rw3 at 400 s, add_wheel rw5 at 800 s, dt 1 s, 2400 steps.
-        assert_eq!(
-            wheel_node_span(&s, "rw3"),
-            Some(WheelSpan {
-                start_step: 0,
-                end_step: 400
-            })
-        );
-        assert_eq!(
-            wheel_node_span(&s, "rw5"),
-            Some(WheelSpan {
-                start_step: 800,
-                end_step: 2400
-            })
-        );
-        // A failed wheel's node stays on the bus.
-        assert_eq!(wheel_node_span(&s, "rw1").map(|w| w.end_step), Some(2400));
-        assert_eq!(wheel_node_span(&s, "rw9"), None);
-        assert_eq!(
-            wheel_spec_by_id(&s, 5).map(|w| w.name.as_str()),
-            Some("rw5")
-        );
     }
 
     #[test]

@@ -9,7 +9,7 @@
 use adcs_fsw::modes::{FLAG_SURVIVAL, machines::SURVIVAL_STATES};
 use adcs_messages::SensorFrame;
 use adcs_runtime::engine::{Engine, Observer, StepMessages};
-use adcs_runtime::scenario::{MISSION_SCENARIO, Scenario};
+use adcs_scenario::{MISSION_SCENARIO, Scenario};
 
 /// What a step leaves for the averages: main state, deployed, survival requested.
 #[derive(Default)]

@@ -14,7 +14,7 @@
 //!
 //! # Floating-point mode
 //! [`adcs_flush_subnormals_to_zero`] sets the calling thread's flush-to-zero mode, as every
-//! Rust process of a run does (`adcs_runtime::fp`): a foreign node must call it once at start
+//! Rust process of a run does (`adcs_fsw::fp`): a foreign node must call it once at start
 //! (the Python arithmetic of the same thread then follows the same mode).
 //!
 //! # Safety contract of every function
@@ -23,8 +23,8 @@
 
 use adcs_fsw::wheel::{DistributionLaw, WheelNode};
 use adcs_messages::{AnnounceAction, AttitudeBus, WheelAnnounce};
-use adcs_runtime::Scenario;
-use adcs_runtime::roles::{
+use adcs_scenario::Scenario;
+use adcs_scenario::nodes::{
     live_wheel_spec, wheel_announce, wheel_config, wheel_node_span, wheel_spec,
 };
 use std::ffi::{CStr, c_char};
@@ -93,10 +93,10 @@ pub extern "C" fn adcs_wheel_law_config_size() -> usize {
     core::mem::size_of::<WheelLawConfig>()
 }
 
-/// Sets flush-to-zero for the calling thread (`adcs_runtime::fp::flush_subnormals_to_zero`).
+/// Sets flush-to-zero for the calling thread (`adcs_fsw::fp::flush_subnormals_to_zero`).
 #[unsafe(no_mangle)]
 pub extern "C" fn adcs_flush_subnormals_to_zero() {
-    adcs_runtime::fp::flush_subnormals_to_zero();
+    adcs_fsw::fp::flush_subnormals_to_zero();
 }
 
 /// The control torque `L` of eq. 146 from `bus` into `out_l_nm[0..3]`

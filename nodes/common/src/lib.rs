@@ -59,10 +59,15 @@
 //! subscriber left ([`wait_unsubscribed`]).
 
 use adcs_bus::{BusError, BusNode, Publisher, RunConfig, Subscriber, WaitPolicy, ZeroCopySend};
-use adcs_messages::contract::{self, Deployment, NodeKind};
-use adcs_messages::{BusMessage, Membership, Service, WheelStatus};
+use adcs_fsw::node::{StepFailed, StepSource};
+use adcs_fsw::wheel::RegistryEntry;
+use adcs_messages::contract::{self, Deployment, NodeKind, When};
+use adcs_messages::{
+    AttitudeBus, BusMessage, DipoleCommand, Membership, ModeState, SensorFrame, Service, Truth,
+    WheelStatus, WheelTelemetry,
+};
 #[cfg(feature = "scenario")]
-use adcs_runtime::Scenario;
+use adcs_scenario::Scenario;
 use std::collections::{BTreeMap, BTreeSet};
 #[cfg(feature = "scenario")]
 use std::path::PathBuf;
@@ -200,6 +205,9 @@ pub enum NodeError {
     /// A node used the bus against its declared contract (a programming error).
     #[error("node contract: {0}")]
     Contract(String),
+    /// A node refused its state at a step.
+    #[error(transparent)]
+    Step(#[from] StepFailed),
 }
 
 /// The run namespace of a node; sets the floating-point mode of the process (`adcs_fsw::fp`)
@@ -284,6 +292,175 @@ pub fn input<T: BusMessage + ZeroCopySend>(
     } else {
         node.polled_subscriber::<T>(service, wheel_id)?
     })
+}
+
+/// The step inputs of a node process on the bus: the [`StepSource`] its
+/// [`Node::step_from`](adcs_fsw::node::Node::step_from) reads, so the process reads exactly what
+/// the node contract declares, as the in-process engine and replay do.
+///
+/// [`BusSource::open`] creates a subscriber (woken or polled, through [`input`]) for each input
+/// of the node's contract whose condition holds; [`BusSource::wake`] waits for the node's
+/// waking input of a step; each read then waits for the sample of its step. The wheel statuses
+/// are not read here: what a node waits for (the mtq: the live wheels, dropping dead ones; a
+/// `registry` wheel: every status of the previous step) is the node's own bookkeeping, which
+/// fills [`BusSource::statuses`] or [`BusSource::registry`] before its step. The membership list is
+/// the node's lifecycle, read by its loop.
+pub struct BusSource<'n> {
+    kind: NodeKind,
+    wake: Option<Service>,
+    sensors: Option<Subscriber<'n, SensorFrame>>,
+    truth: Option<Subscriber<'n, Truth>>,
+    attitude: Option<Subscriber<'n, AttitudeBus>>,
+    modes: Option<Subscriber<'n, ModeState>>,
+    dipole: Option<Subscriber<'n, DipoleCommand>>,
+    telemetry: Option<Subscriber<'n, WheelTelemetry>>,
+    /// This step's `WheelStatus` of the wheels the node waits for, id order (set by the node).
+    pub statuses: Vec<WheelStatus>,
+    /// This step's registry (set by a `registry` wheel).
+    pub registry: Vec<RegistryEntry>,
+}
+
+impl<'n> BusSource<'n> {
+    /// Opens the subscribers of the contract's inputs of `kind` (but the membership list and the
+    /// wheel statuses, see [`BusSource`]) whose condition `reads` accepts; `wheel_id` is the
+    /// wheel of a per-wheel input.
+    ///
+    /// # Errors
+    /// As [`input`].
+    pub fn open(
+        node: &'n BusNode,
+        kind: NodeKind,
+        wheel_id: Option<u32>,
+        reads: impl Fn(When) -> bool,
+    ) -> Result<Self, NodeError> {
+        let spec = contract::spec(kind);
+        let mut source = Self {
+            kind,
+            wake: spec.inputs.first().filter(|i| i.wakes).map(|i| i.service),
+            sensors: None,
+            truth: None,
+            attitude: None,
+            modes: None,
+            dipole: None,
+            telemetry: None,
+            statuses: Vec::new(),
+            registry: Vec::new(),
+        };
+        for i in spec.inputs.iter().filter(|i| reads(i.when)) {
+            match i.service {
+                Service::Sensors => source.sensors = Some(input(node, kind, i.service, None)?),
+                Service::Truth => source.truth = Some(input(node, kind, i.service, None)?),
+                Service::Attitude => source.attitude = Some(input(node, kind, i.service, None)?),
+                Service::Modes => source.modes = Some(input(node, kind, i.service, None)?),
+                Service::Dipole => source.dipole = Some(input(node, kind, i.service, None)?),
+                Service::WheelTelemetry => {
+                    source.telemetry = Some(input(node, kind, i.service, wheel_id)?);
+                }
+                _ => {}
+            }
+        }
+        Ok(source)
+    }
+
+    /// Waits until the node's waking input (the first of its contract) of step `k` has arrived:
+    /// every other input of the step is then queued (see "Wake-ups").
+    ///
+    /// # Errors
+    /// As [`Subscriber::wait_for_arrival`].
+    pub fn wake(&mut self, k: u64) -> Result<(), NodeError> {
+        let policy = step_policy();
+        match self.wake {
+            Some(Service::Sensors) => arrival(&mut self.sensors, k, &policy),
+            Some(Service::Attitude) => arrival(&mut self.attitude, k, &policy),
+            Some(Service::Modes) => arrival(&mut self.modes, k, &policy),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// A node read an input it did not open (a programming error: see [`BusSource::open`]).
+fn undeclared(kind: NodeKind, service: Service) -> NodeError {
+    NodeError::Contract(format!(
+        "{kind:?} reads {service:?}, which it did not open (undeclared, or its condition does not \
+         hold)"
+    ))
+}
+
+fn arrival<T: BusMessage + ZeroCopySend>(
+    sub: &mut Option<Subscriber<'_, T>>,
+    k: u64,
+    policy: &WaitPolicy,
+) -> Result<(), NodeError> {
+    match sub {
+        Some(s) => Ok(s.wait_for_arrival(k, policy)?),
+        None => Ok(()),
+    }
+}
+
+/// The sample of `step` on `sub`, or the contract error `undeclared`.
+fn read<T: BusMessage + ZeroCopySend>(
+    sub: &mut Option<Subscriber<'_, T>>,
+    step: u64,
+    undeclared: impl FnOnce() -> NodeError,
+) -> Result<T, NodeError> {
+    match sub {
+        Some(s) => Ok(s.wait_for_step(step, &step_policy())?),
+        None => Err(undeclared()),
+    }
+}
+
+impl StepSource for BusSource<'_> {
+    type Error = NodeError;
+
+    fn sensors(&mut self, step: u64) -> Result<SensorFrame, NodeError> {
+        let kind = self.kind;
+        read(&mut self.sensors, step, || {
+            undeclared(kind, Service::Sensors)
+        })
+    }
+
+    fn truth(&mut self, step: u64) -> Result<Truth, NodeError> {
+        let kind = self.kind;
+        read(&mut self.truth, step, || undeclared(kind, Service::Truth))
+    }
+
+    fn attitude(&mut self, step: u64) -> Result<AttitudeBus, NodeError> {
+        let kind = self.kind;
+        read(&mut self.attitude, step, || {
+            undeclared(kind, Service::Attitude)
+        })
+    }
+
+    fn modes(&mut self, step: u64) -> Result<ModeState, NodeError> {
+        let kind = self.kind;
+        read(&mut self.modes, step, || undeclared(kind, Service::Modes))
+    }
+
+    fn dipole(&mut self, step: u64) -> Result<DipoleCommand, NodeError> {
+        let kind = self.kind;
+        read(&mut self.dipole, step, || undeclared(kind, Service::Dipole))
+    }
+
+    /// The node's own wheel's telemetry (the only one it subscribes to).
+    fn wheel_telemetry(
+        &mut self,
+        _wheel_id: u32,
+        step: u64,
+    ) -> Result<Option<WheelTelemetry>, NodeError> {
+        let kind = self.kind;
+        read(&mut self.telemetry, step, || {
+            undeclared(kind, Service::WheelTelemetry)
+        })
+        .map(Some)
+    }
+
+    fn wheel_statuses(&mut self, _step: u64) -> Result<&[WheelStatus], NodeError> {
+        Ok(&self.statuses)
+    }
+
+    fn wheel_registry(&mut self, _step: u64) -> Result<&[RegistryEntry], NodeError> {
+        Ok(&self.registry)
+    }
 }
 
 /// [`Publisher::wait_for_subscribers`] with the count the node contract gives for `deployment`
@@ -554,8 +731,8 @@ pub fn wait_unsubscribed<T: BusMessage + ZeroCopySend>(
 #[cfg(all(test, feature = "scenario"))]
 mod tests {
     use super::*;
-    use adcs_runtime::ROLL30_SCENARIO;
-    use adcs_runtime::scenario::Navigation;
+    use adcs_scenario::Navigation;
+    use adcs_scenario::ROLL30_SCENARIO;
 
     #[test]
     fn every_published_service_expects_its_consumers() {

@@ -3,9 +3,9 @@
 //! `SensorFrame(k)`; output `ModeState(k)`.
 
 use adcs_bus::BusNode;
-use adcs_messages::contract::NodeKind;
-use adcs_messages::{AttitudeBus, ModeState, SensorFrame, Service};
-use adcs_node_common::{self as common, MODES, NodeArgs, NodeError, barrier};
+use adcs_fsw::node::Node;
+use adcs_messages::{ModeState, Service};
+use adcs_node_common::{self as common, BusSource, MODES, NodeArgs, NodeError, barrier};
 use adcs_runtime::roles::ModesRole;
 use clap::Parser;
 use std::process::ExitCode;
@@ -37,15 +37,12 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     let mut role = ModesRole::for_scenario(&scenario)?;
     let node = BusNode::new(&run, MODES)?;
     // One wake-up per step: the attitude follows the sensor frame (see adcs_node_common).
-    let mut attitude =
-        common::input::<AttitudeBus>(&node, NodeKind::Modes, Service::Attitude, None)?;
-    let mut sensors = common::input::<SensorFrame>(&node, NodeKind::Modes, Service::Sensors, None)?;
+    let mut inputs = BusSource::open(&node, ModesRole::KIND, None, |_| true)?;
     let modes = node.publisher::<ModeState>(Service::Modes, None)?;
     barrier(&modes, Service::Modes, &scenario)?;
     for k in 0..scenario.steps() {
-        let att = attitude.wait_for_step(k, &common::step_policy())?;
-        let frame = sensors.wait_for_step(k, &common::step_policy())?;
-        modes.send(&role.step(k, &frame, &att))?;
+        inputs.wake(k)?;
+        modes.send(&role.step_from(k, &mut inputs)?)?;
     }
     common::wait_for_recorder_exit(&node)
 }

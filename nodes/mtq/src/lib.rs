@@ -6,12 +6,12 @@
 //! for (see "Dead wheels" in `adcs_node_common`).
 
 use adcs_bus::BusNode;
+use adcs_fsw::node::Node;
 use adcs_messages::contract::NodeKind;
-use adcs_messages::{
-    AttitudeBus, DipoleCommand, Membership, MembershipChange, ModeState, SensorFrame, Service,
-    WheelStatus,
+use adcs_messages::{DipoleCommand, Membership, MembershipChange, Service, WheelStatus};
+use adcs_node_common::{
+    self as common, BusSource, MTQ, NodeArgs, NodeError, StatusCollector, barrier,
 };
-use adcs_node_common::{self as common, MTQ, NodeArgs, NodeError, StatusCollector, barrier};
 use adcs_runtime::roles::MtqRole;
 use clap::Parser;
 use std::collections::{BTreeMap, BTreeSet};
@@ -63,11 +63,9 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     // the attitude of a step come before its ModeState (see adcs_node_common, "Wake-ups").
     let mut membership =
         common::input::<Membership>(&node, NodeKind::Mtq, Service::Membership, None)?;
-    let mut sensors = common::input::<SensorFrame>(&node, NodeKind::Mtq, Service::Sensors, None)?;
-    let mut attitude = common::input::<AttitudeBus>(&node, NodeKind::Mtq, Service::Attitude, None)?;
-    let mut modes = common::input::<ModeState>(&node, NodeKind::Mtq, Service::Modes, None)?;
     let mut status =
         common::input::<WheelStatus>(&node, NodeKind::Mtq, Service::WheelStatus, None)?;
+    let mut inputs = BusSource::open(&node, MtqRole::KIND, None, |_| true)?;
     let dipole = node.publisher::<DipoleCommand>(Service::Dipole, None)?;
     barrier(&dipole, Service::Dipole, &scenario)?;
     let mut nodes: BTreeSet<u32> = scenario.devices.wheels.iter().map(|w| w.id).collect();
@@ -80,7 +78,7 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
         .collect();
     let mut collector = StatusCollector::default();
     for k in 0..scenario.steps() {
-        modes.wait_for_arrival(k, &common::step_policy())?;
+        inputs.wake(k)?;
         let changes = common::read_membership(&mut membership, k, &common::step_policy())?;
         for c in &changes {
             if let Ok(name) = c.name_str() {
@@ -88,9 +86,6 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
             }
         }
         apply_membership(&mut nodes, &changes);
-        let frame = sensors.wait_for_step(k, &common::step_policy())?;
-        let att = attitude.wait_for_step(k, &common::step_policy())?;
-        let mode = modes.wait_for_step(k, &common::step_policy())?;
         let ids: Vec<u32> = nodes.iter().copied().collect();
         let mut gone = |id: u32| names.get(&id).is_some_and(|n| common::wheel_gone(&node, n));
         let (wheels, dead) =
@@ -99,7 +94,8 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
         for id in dead {
             nodes.remove(&id);
         }
-        dipole.send(&role.step(k, &frame, &att, &wheels, &mode))?;
+        inputs.statuses = wheels;
+        dipole.send(&role.step_from(k, &mut inputs)?)?;
     }
     common::wait_for_recorder_exit(&node)
 }

@@ -20,8 +20,9 @@ use adcs_messages::{
 use adcs_node_common::{
     self as common, NodeArgs, NodeError, PLANT, STARTUP_POLICY, barrier, expected_subscribers,
 };
-use adcs_runtime::Scenario;
-use adcs_runtime::roles::{LiveChange, PlantRole, spec_from_announce};
+use adcs_runtime::roles::{LiveChange, PlantRole};
+use adcs_scenario::Scenario;
+use adcs_scenario::nodes::spec_from_announce;
 use clap::Parser;
 use std::collections::BTreeMap;
 use std::process::ExitCode;
@@ -53,7 +54,7 @@ pub fn main() -> ExitCode {
 ///
 /// # Errors
 /// An unknown action, or a join whose hardware or name is refused by
-/// `adcs_runtime::roles::spec_from_announce`.
+/// `adcs_scenario::nodes::spec_from_announce`.
 pub fn live_change(a: &WheelAnnounce, scenario: &Scenario) -> Result<LiveChange, String> {
     match AnnounceAction::try_from(a.action) {
         Ok(AnnounceAction::Join) => spec_from_announce(a, scenario).map(LiveChange::Join),

@@ -27,18 +27,20 @@ use adcs_messages::{
     AttitudeBus, BusMessage, DipoleCommand, Membership, MembershipChange, ModeState, SensorFrame,
     Service, Truth, WheelCommand, WheelStatus, WheelTelemetry,
 };
+use adcs_metrics::Metrics;
 use adcs_node_common::{self as common, NodeArgs, NodeError, RECORDER};
-use adcs_runtime::{Metrics, Observer, Recorder, StepMessages};
+use adcs_recording::Recorder;
+use adcs_runtime::{Observer, StepMessages};
 use clap::Parser;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// Steps between two writes of the metrics' exact text, each flushed to the OS: bounds what
-/// the process holds and, as the recording's chunks ([`adcs_runtime::recorder::CHUNK_STEPS`]),
+/// the process holds and, as the recording's chunks ([`adcs_recording::format::CHUNK_STEPS`]),
 /// what a `kill -9` of the recorder loses (the launcher writes `summary.json` from what was
 /// flushed).
-pub const METRICS_FLUSH_STEPS: u64 = adcs_runtime::recorder::CHUNK_STEPS;
+pub const METRICS_FLUSH_STEPS: u64 = adcs_recording::format::CHUNK_STEPS;
 
 /// Command line of `adcs-recorder`.
 #[derive(Debug, Parser)]
@@ -133,7 +135,7 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
 
 fn record(
     run: &adcs_bus::RunConfig,
-    scenario: &adcs_runtime::Scenario,
+    scenario: &adcs_scenario::Scenario,
     metrics: &mut Metrics,
     recorder: &mut Recorder,
     metrics_file: &mut impl std::io::Write,

@@ -9,12 +9,12 @@
 //!
 //! # Scenario wheels
 //! A wheel of the scenario computes the steps of its configuration (from
-//! `adcs_runtime::roles::wheel_node_span`): from 0 (or its `add_wheel` step, when the launcher
+//! `adcs_scenario::nodes::wheel_node_span`): from 0 (or its `add_wheel` step, when the launcher
 //! starts it) up to its `remove_wheel` step, where it leaves the bus gracefully.
 //!
 //! # Hot-plugged wheels (`adcs wheel add`)
 //! A wheel that is not in the scenario has no start step in its configuration: the table 7
-//! wheel at rest on the axis the user gave (`adcs_runtime::roles::live_wheel_spec`). It opens its ports, announces itself
+//! wheel at rest on the axis the user gave (`adcs_scenario::nodes::live_wheel_spec`). It opens its ports, announces itself
 //! (`WheelAnnounce` `Join` with its hardware: axis, spin inertia, limits) and waits for the
 //! plant's membership list to report it `Joined` at a step boundary `k₀`; it computes from `k₀`.
 //! If the list goes [`JOIN_WINDOW_STEPS`] steps past the announcement without it, the plant
@@ -43,14 +43,14 @@
 //! unpowered); it stops before computing step k and leaves gracefully.
 
 use adcs_bus::BusNode;
+use adcs_fsw::node::Node;
 use adcs_fsw::wheel::RegistryEntry;
 use adcs_fsw::wheel::{WheelNodeConfig, WheelRole};
 use adcs_messages::contract::NodeKind;
 use adcs_messages::{
-    AnnounceAction, AttitudeBus, Membership, MembershipChange, ModeState, Service, WheelAnnounce,
-    WheelCommand, WheelStatus, WheelTelemetry,
+    AnnounceAction, Membership, MembershipChange, Service, WheelAnnounce, WheelCommand, WheelStatus,
 };
-use adcs_node_common::{self as common, NodeError, RunArgs, STARTUP_POLICY};
+use adcs_node_common::{self as common, BusSource, NodeError, RunArgs, STARTUP_POLICY};
 use clap::Parser;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -131,11 +131,8 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     let mut registry = Registry::default();
     let mut membership =
         common::input::<Membership>(&node, NodeKind::Wheel, Service::Membership, None)?;
-    let mut attitude =
-        common::input::<AttitudeBus>(&node, NodeKind::Wheel, Service::Attitude, None)?;
-    let mut modes = common::input::<ModeState>(&node, NodeKind::Wheel, Service::Modes, None)?;
-    let mut telemetry =
-        common::input::<WheelTelemetry>(&node, NodeKind::Wheel, Service::WheelTelemetry, Some(id))?;
+    // The step inputs of the node contract (the statuses of the registry are read above).
+    let mut inputs = BusSource::open(&node, WheelRole::KIND, Some(id), |_| true)?;
     let command = node.publisher::<WheelCommand>(Service::WheelCommand, Some(id))?;
     let status = node.publisher::<WheelStatus>(Service::WheelStatus, None)?;
     let (start_step, end_step) = match config.start_step {
@@ -157,7 +154,7 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
     let mut removed = end_step < config.run_steps;
     for k in start_step..end_step {
         // Wake on the causally last input; the others are then queued.
-        modes.wait_for_arrival(k, &common::step_policy())?;
+        inputs.wake(k)?;
         if k > start_step {
             let changes = common::read_membership(&mut membership, k, &common::step_policy())?;
             if removes(&changes, id) {
@@ -165,14 +162,12 @@ pub fn run(args: &Args) -> Result<(), NodeError> {
                 break;
             }
         }
-        let att = attitude.wait_for_step(k, &common::step_policy())?;
-        let tlm = telemetry.wait_for_step(k, &common::step_policy())?;
-        let mode = modes.wait_for_step(k, &common::step_policy())?;
-        let present = match &mut statuses {
-            Some(sub) => Some(registry.of_step(sub, k)?),
-            None => None,
-        };
-        let (c, s) = role.step_with_registry(k, &att, Some(&tlm), &mode, present);
+        if let Some(sub) = &mut statuses {
+            let entries = registry.of_step(sub, k)?;
+            inputs.registry.clear();
+            inputs.registry.extend_from_slice(entries);
+        }
+        let (c, s) = role.step_from(k, &mut inputs)?;
         // Command before status: the mtq's dipole then follows every command of the step, so
         // the plant needs to wake on the dipole only.
         command.send(&c)?;

@@ -6,11 +6,11 @@
 //! The per-step record ([`MissionSample`]) is collected by [`crate::Metrics`] from the
 //! `ModeState` and `SensorFrame` of each step; [`mission_summary`] reduces it with the scenario.
 
-use crate::scenario::{Scenario, TimelineEvent};
 use crate::summary::Sample;
 use adcs_fsw::modes::FLAG_SAR_STATUS;
 use adcs_fsw::modes::machines::MACHINES;
 use adcs_messages::{ModeState, SensorFrame};
+use adcs_scenario::{Scenario, TimelineEvent};
 use serde::Serialize;
 
 /// Thesis §3: attitude knowledge and control requirement during SAR, 3σ \[deg\].
@@ -371,7 +371,7 @@ pub fn mission_summary(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scenario::MISSION_SCENARIO;
+    use adcs_scenario::MISSION_SCENARIO;
 
     fn sample(t_s: f64, pointing: f64) -> Sample {
         Sample {
@@ -393,15 +393,15 @@ mod tests {
     #[ignore = "speed probe, prints steps/s"]
     fn mission_speed_probe() {
         struct Null;
-        impl crate::Observer for Null {
-            fn on_step(&mut self, _: &crate::StepMessages<'_>) -> Result<(), String> {
+        impl adcs_runtime::Observer for Null {
+            fn on_step(&mut self, _: &adcs_runtime::StepMessages<'_>) -> Result<(), String> {
                 Ok(())
             }
         }
         let mut s = Scenario::parse("m", MISSION_SCENARIO).unwrap();
         s.simulation.duration_s = 3600.0;
         s.timeline.clear();
-        let mut e = crate::Engine::new(&s).unwrap();
+        let mut e = adcs_runtime::Engine::new(&s).unwrap();
         let t0 = std::time::Instant::now();
         let stop = std::sync::atomic::AtomicBool::new(false);
         let n = e.run(&mut Null, &stop).unwrap();

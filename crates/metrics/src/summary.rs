@@ -6,11 +6,11 @@
 //! - Attitude in LVLH: 1-2-3 Euler angles of the true body frame relative to LVLH (eq. 141), the
 //!   way the thesis plots its manoeuvres (figs 50–55).
 
-use crate::engine::{Observer, StepMessages};
-use crate::scenario::Scenario;
 use adcs_attitude::{EulerSequence, from_thesis, matrix_to_euler, rotation_angle};
 use adcs_environment::frames::gci_to_lvlh;
 use adcs_messages::{AttitudeBus, MembershipChange};
+use adcs_runtime::{Observer, StepMessages};
+use adcs_scenario::Scenario;
 use nalgebra::{Matrix3, Vector3};
 use serde::Serialize;
 
@@ -416,7 +416,7 @@ fn last_attitude_step(scenario: &Scenario) -> Option<(f64, [f64; 3], [f64; 3])> 
     let mut events: Vec<_> = scenario.timeline.iter().collect();
     events.sort_by(|a, b| a.t_s().total_cmp(&b.t_s()));
     for e in events {
-        if let crate::scenario::TimelineEvent::Attitude { t_s, euler123_deg } = e {
+        if let adcs_scenario::TimelineEvent::Attitude { t_s, euler123_deg } = e {
             last = Some((*t_s, target, *euler123_deg));
             target = *euler123_deg;
         }

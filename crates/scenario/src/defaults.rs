@@ -1,7 +1,7 @@
 //! Tables of a scenario that merge over their defaults: a table such as
 //! `[devices.sensors.gyro_precise]` with one key keeps the datasheet value of every other key.
 //!
-//! Each function here is the `deserialize_with` of one field of [`crate::scenario`]: it reads the
+//! Each function here is the `deserialize_with` of one field of [`crate::spec`]: it reads the
 //! user's table, lays it over the serialised default (tables merge key by key, recursively; arrays
 //! and values replace) and deserialises the result strictly, so unknown keys are still refused.
 //! A table that gives every key yields exactly what it did before the merge existed.
@@ -74,7 +74,7 @@ pub fn space_weather<'de, D: Deserializer<'de>>(d: D) -> Result<SpaceWeather, D:
     over_default(d, &SpaceWeather::default())
 }
 
-impl crate::scenario::Scenario {
+impl crate::Scenario {
     /// The scenario as the simulator reads it: every optional table that has a default (the
     /// sensor suite, each wheel's parameters, the geometry) filled in with it. The plant built
     /// from it is the plant built from `self`.
@@ -89,7 +89,7 @@ impl crate::scenario::Scenario {
         sensors.mag_outer = sensors.mag_outer.take().or(suite.mag_outer);
         sensors.star_tracker = sensors.star_tracker.take().or(suite.star_tracker);
         let added = s.timeline.iter_mut().filter_map(|e| match e {
-            crate::scenario::TimelineEvent::AddWheel { wheel, .. } => Some(wheel),
+            crate::TimelineEvent::AddWheel { wheel, .. } => Some(wheel),
             _ => None,
         });
         for wheel in s.devices.wheels.iter_mut().chain(added) {
@@ -104,7 +104,7 @@ impl crate::scenario::Scenario {
 
 #[cfg(test)]
 mod tests {
-    use crate::scenario::{ROLL30_SCENARIO, Scenario};
+    use crate::{ROLL30_SCENARIO, Scenario};
     use adcs_sensors::gyro::GyroParams;
 
     #[test]

@@ -4,8 +4,8 @@
 //! A recording ([`crate::Recorder`]) holds every bus message of every step, and the
 //! scenario text it ran (metadata `scenario_toml`, with the effective `seed`). [`replay`] rebuilds
 //! one flight-software node from that scenario with the same role code the engine and the node
-//! processes run ([`crate::roles`]), feeds it the recorded inputs of each step in the causal order
-//! of [`crate::engine`], and compares each output with the recorded one field by field, `f64`s by
+//! processes run ([`adcs_runtime::roles`]), feeds it the recorded inputs of each step in the causal order
+//! of [`adcs_runtime::engine`], and compares each output with the recorded one field by field, `f64`s by
 //! their bits. The first difference is reported with its step, channel, field and both values.
 //!
 //! | node | inputs of step `k` | outputs compared |
@@ -35,32 +35,29 @@
 //!
 //! # Limitations
 //! - A recording whose bus messages were written every n-th step (`[recording] bus_period_s`,
-//!   the default of runs longer than [`crate::recorder::LONG_RUN_S`]) cannot be replayed: the
+//!   the default of runs longer than [`adcs_scenario::recording::LONG_RUN_S`]) cannot be replayed: the
 //!   nodes' state needs every step. [`replay`] refuses it, saying so.
 //! - A recording cut short (killed recorder) is replayed up to the last step whose inputs and
 //!   outputs are all present.
 //! - The wheel registry is read from the recorded statuses of step k−1, as the in-process engine
 //!   passes it.
 
-use crate::roles::{self, AdsRole, ModesRole, MtqRole, WheelRole};
-use crate::scenario::Scenario;
+use crate::format::{META_SCENARIO, META_SCENARIO_TOML, META_SEED};
+use adcs_fsw::node::{Node, StepSource};
+use adcs_fsw::wheel::RegistryEntry;
 use adcs_messages::contract::{self, Lag, NodeKind};
 use adcs_messages::{
     AttitudeBus, BusMessage, CdrMessage, DipoleCommand, Membership, MembershipChange, ModeState,
     SensorFrame, Truth, WheelAnnounce, WheelCommand, WheelStatus, WheelTelemetry,
 };
+use adcs_runtime::roles::{AdsRole, ModesRole, MtqRole, WheelRole};
+use adcs_scenario::Scenario;
+use adcs_scenario::nodes;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::Path;
-
-/// Metadata key holding the scenario text of the run.
-pub const META_SCENARIO_TOML: &str = "scenario_toml";
-/// Metadata key holding the scenario's file name (label).
-pub const META_SCENARIO: &str = "scenario";
-/// Metadata key holding the effective seed.
-pub const META_SEED: &str = "seed";
 
 /// One channel of a recording.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -244,7 +241,7 @@ fn cdr_value<T: CdrMessage + Serialize>(
     channel: &mcap::Channel<'_>,
     data: &[u8],
 ) -> Result<Value, String> {
-    if let Some(hash) = channel.metadata.get(crate::recorder::LAYOUT_HASH_KEY)
+    if let Some(hash) = channel.metadata.get(crate::format::LAYOUT_HASH_KEY)
         && *hash != format!("{:016x}", T::LAYOUT_HASH)
     {
         return Err(format!(
@@ -258,9 +255,9 @@ fn cdr_value<T: CdrMessage + Serialize>(
 }
 
 /// The versioned type name of a recorded bus channel (`adcs::Truth::v1`): the channel metadata's
-/// [`crate::recorder::TYPE_NAME_KEY`], or, in recordings made before it, the schema name.
+/// [`crate::format::TYPE_NAME_KEY`], or, in recordings made before it, the schema name.
 pub fn bus_type_name<'a>(channel: &'a mcap::Channel<'_>) -> &'a str {
-    match channel.metadata.get(crate::recorder::TYPE_NAME_KEY) {
+    match channel.metadata.get(crate::format::TYPE_NAME_KEY) {
         Some(name) => name.as_str(),
         None => channel.schema.as_ref().map_or("", |s| s.name.as_str()),
     }
@@ -508,6 +505,80 @@ impl Window {
     }
 }
 
+/// The recorded messages of a step as a replayed node reads them ([`StepSource`]). The replay
+/// checks first that the recording holds every input the contract lists for the node
+/// (`complete`), so a message absent here was not recorded at all: it reads as its default.
+struct ReplaySource<'w> {
+    window: &'w Window,
+    statuses: Vec<WheelStatus>,
+    registry: Vec<RegistryEntry>,
+}
+
+impl<'w> ReplaySource<'w> {
+    fn new(window: &'w Window) -> Self {
+        Self {
+            window,
+            statuses: Vec::new(),
+            registry: Vec::new(),
+        }
+    }
+
+    fn message<T: DeserializeOwned + Default>(&self, topic: &str, step: u64) -> Result<T, String> {
+        Ok(self.window.get(topic, step)?.unwrap_or_default())
+    }
+}
+
+impl StepSource for ReplaySource<'_> {
+    type Error = String;
+
+    fn sensors(&mut self, step: u64) -> Result<SensorFrame, String> {
+        self.message("/sensors", step)
+    }
+
+    fn truth(&mut self, step: u64) -> Result<Truth, String> {
+        self.message("/truth", step)
+    }
+
+    fn attitude(&mut self, step: u64) -> Result<AttitudeBus, String> {
+        self.message("/attitude", step)
+    }
+
+    fn modes(&mut self, step: u64) -> Result<ModeState, String> {
+        self.message("/modes", step)
+    }
+
+    fn dipole(&mut self, step: u64) -> Result<DipoleCommand, String> {
+        self.message("/dipole", step)
+    }
+
+    fn wheel_telemetry(
+        &mut self,
+        wheel_id: u32,
+        step: u64,
+    ) -> Result<Option<WheelTelemetry>, String> {
+        self.window
+            .get(&format!("/wheel/{wheel_id}/telemetry"), step)
+    }
+
+    fn wheel_statuses(&mut self, step: u64) -> Result<&[WheelStatus], String> {
+        self.statuses = self.window.statuses(step)?;
+        Ok(&self.statuses)
+    }
+
+    fn wheel_registry(&mut self, step: u64) -> Result<&[RegistryEntry], String> {
+        self.registry = match step.checked_sub(1) {
+            Some(p) => self
+                .window
+                .statuses(p)?
+                .iter()
+                .map(|s| (s.wheel_id, s.axis_b))
+                .collect(),
+            None => Vec::new(),
+        };
+        Ok(&self.registry)
+    }
+}
+
 /// Compares the replayed outputs of one step with the recorded ones.
 struct Comparer {
     report: ReplayReport,
@@ -515,6 +586,32 @@ struct Comparer {
 }
 
 impl Comparer {
+    /// Replays step `k` of a node with one recorded output (ads, modes, mtq): `None` when the
+    /// recording lacks an input or the output of the step (`complete`), else whether it
+    /// differed.
+    fn replay_step<N: Node>(
+        &mut self,
+        node: &mut N,
+        k: u64,
+        w: &Window,
+        complete: impl Fn(NodeKind) -> bool,
+    ) -> Result<Option<bool>, String>
+    where
+        N::Outputs: Serialize,
+    {
+        if !complete(N::KIND) {
+            return Ok(None);
+        }
+        let out = node.step_from(k, &mut ReplaySource::new(w))?;
+        let topic = contract::spec(N::KIND)
+            .outputs
+            .first()
+            .and_then(|s| contract::recorded_topic(*s))
+            .ok_or_else(|| format!("{:?}: no recorded output in the node contract", N::KIND))?;
+        self.report.steps += 1;
+        Ok(Some(self.compare(k, topic, w.raw(topic, k), &out)?))
+    }
+
     fn compare<T: Serialize>(
         &mut self,
         k: u64,
@@ -583,14 +680,14 @@ struct Replayer<'s> {
 
 impl<'s> Replayer<'s> {
     fn new(scenario: &'s Scenario, node: &NodeSel, stop_at_first: bool) -> Result<Self, String> {
-        let err = |e: crate::RunError| e.to_string();
+        let err = |e: adcs_runtime::RunError| e.to_string();
         let node = match node {
             NodeSel::Ads => NodeState::Ads(Box::new(AdsRole::new(scenario).map_err(err)?)),
             NodeSel::Modes => NodeState::Modes(ModesRole::for_scenario(scenario).map_err(err)?),
             NodeSel::Mtq => NodeState::Mtq(Box::new(MtqRole::new(scenario).map_err(err)?)),
             NodeSel::Wheel(name) => NodeState::Wheel(Box::new(WheelReplay {
                 name: name.clone(),
-                id: roles::wheel_spec(scenario, name).map(|s| (s.id, true)),
+                id: nodes::wheel_spec(scenario, name).map(|s| (s.id, true)),
                 role: None,
             })),
         };
@@ -697,7 +794,7 @@ impl<'s> Replayer<'s> {
     fn step(&mut self) -> Result<(), String> {
         let k = self.next;
         let w = &self.window;
-        let err = |e: crate::RunError| e.to_string();
+        let err = |e: adcs_runtime::RunError| e.to_string();
         let deployment = self.deployment;
         // Whether the recording holds every input of step `k` the node contract lists for
         // `kind` (of step k or k−1), and its outputs, but for the per-wheel channels (checked
@@ -718,58 +815,9 @@ impl<'s> Replayer<'s> {
             inputs.chain(outputs).all(|(t, step)| w.has(t, step))
         };
         let stop = match &mut self.node {
-            NodeState::Ads(ads) => {
-                if complete(NodeKind::Ads) {
-                    let sensors: SensorFrame = w.get("/sensors", k)?.unwrap_or_default();
-                    let truth: Option<Truth> = w.get("/truth", k)?;
-                    let (last_modes, last_dipole): (Option<ModeState>, Option<DipoleCommand>) =
-                        if k == 0 {
-                            (None, None)
-                        } else {
-                            (w.get("/modes", k - 1)?, w.get("/dipole", k - 1)?)
-                        };
-                    let out = ads
-                        .step(
-                            k,
-                            &sensors,
-                            truth.as_ref(),
-                            last_modes.as_ref(),
-                            last_dipole.as_ref(),
-                        )
-                        .map_err(err)?;
-                    self.cmp.report.steps += 1;
-                    Some(
-                        self.cmp
-                            .compare(k, "/attitude", w.raw("/attitude", k), &out)?,
-                    )
-                } else {
-                    None
-                }
-            }
-            NodeState::Modes(modes) => {
-                if complete(NodeKind::Modes) {
-                    let sensors: SensorFrame = w.get("/sensors", k)?.unwrap_or_default();
-                    let attitude: AttitudeBus = w.get("/attitude", k)?.unwrap_or_default();
-                    let out = modes.step(k, &sensors, &attitude);
-                    self.cmp.report.steps += 1;
-                    Some(self.cmp.compare(k, "/modes", w.raw("/modes", k), &out)?)
-                } else {
-                    None
-                }
-            }
-            NodeState::Mtq(mtq) => {
-                if complete(NodeKind::Mtq) {
-                    let sensors: SensorFrame = w.get("/sensors", k)?.unwrap_or_default();
-                    let attitude: AttitudeBus = w.get("/attitude", k)?.unwrap_or_default();
-                    let modes: ModeState = w.get("/modes", k)?.unwrap_or_default();
-                    let status = w.statuses(k)?;
-                    let out = mtq.step(k, &sensors, &attitude, &status, &modes);
-                    self.cmp.report.steps += 1;
-                    Some(self.cmp.compare(k, "/dipole", w.raw("/dipole", k), &out)?)
-                } else {
-                    None
-                }
-            }
+            NodeState::Ads(ads) => self.cmp.replay_step(&mut **ads, k, w, complete)?,
+            NodeState::Modes(modes) => self.cmp.replay_step(modes, k, w, complete)?,
+            NodeState::Mtq(mtq) => self.cmp.replay_step(&mut **mtq, k, w, complete)?,
             NodeState::Wheel(wr) => {
                 let id = wr.id.map(|(id, _)| id);
                 let command_topic = id.map(|id| format!("/wheel/{id}/command"));
@@ -789,38 +837,23 @@ impl<'s> Replayer<'s> {
                         if wr.role.is_none() {
                             let planned = wr.id.is_some_and(|(_, p)| p);
                             let spec = if planned {
-                                roles::wheel_spec(self.scenario, &wr.name).cloned()
+                                nodes::wheel_spec(self.scenario, &wr.name).cloned()
                             } else {
                                 let s: Option<WheelStatus> = w.get(&status_topic, k)?;
-                                s.map(|s| roles::live_wheel_spec(&wr.name, id, s.axis_b))
+                                s.map(|s| nodes::live_wheel_spec(&wr.name, id, s.axis_b))
                                     .transpose()?
                             }
                             .ok_or_else(|| format!("wheel {}: no specification", wr.name))?;
-                            wr.role = Some(roles::wheel_role(&spec, self.scenario).map_err(err)?);
+                            wr.role = Some(
+                                adcs_runtime::roles::wheel_role(&spec, self.scenario)
+                                    .map_err(err)?,
+                            );
                             self.cmp.report.first_step = k;
                         }
-                        let attitude: AttitudeBus = w.get("/attitude", k)?.unwrap_or_default();
-                        let modes: ModeState = w.get("/modes", k)?.unwrap_or_default();
-                        let telemetry: Option<WheelTelemetry> =
-                            w.get(&format!("/wheel/{id}/telemetry"), k)?;
-                        let registry: Vec<(u32, [f64; 3])> = if k == 0 {
-                            Vec::new()
-                        } else {
-                            w.statuses(k - 1)?
-                                .iter()
-                                .map(|s| (s.wheel_id, s.axis_b))
-                                .collect()
-                        };
                         let Some(role) = wr.role.as_mut() else {
                             return Err(format!("wheel {}: not started", wr.name));
                         };
-                        let (command, status) = role.step_with_registry(
-                            k,
-                            &attitude,
-                            telemetry.as_ref(),
-                            &modes,
-                            Some(&registry),
-                        );
+                        let (command, status) = role.step_from(k, &mut ReplaySource::new(w))?;
                         self.cmp.report.steps += 1;
                         Some(
                             self.cmp.compare(
@@ -867,15 +900,15 @@ fn check_every_step(
     metadata: &BTreeMap<String, String>,
     scenario: &Scenario,
 ) -> Result<(), String> {
-    if let Some(every) = metadata.get(crate::recorder::META_BUS_EVERY_STEPS)
+    if let Some(every) = metadata.get(crate::format::META_BUS_EVERY_STEPS)
         && every != "1"
     {
         return Err(format!(
             "the bus messages were recorded every {every} steps ([recording] bus_period_s; runs \
              longer than {} h default to {} s): replay needs every step; run again with \
              `[recording] bus_period_s = {}` (the step)",
-            crate::recorder::LONG_RUN_S / 3600.0,
-            crate::recorder::LONG_RUN_BUS_PERIOD_S,
+            adcs_scenario::recording::LONG_RUN_S / 3600.0,
+            adcs_scenario::recording::LONG_RUN_BUS_PERIOD_S,
             scenario.simulation.dt_s
         ));
     }

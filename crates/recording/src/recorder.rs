@@ -16,8 +16,8 @@
 //!
 //! A recording made for a run ([`Recorder::create_for_run`]) also carries the scenario text it
 //! ran (metadata `run`, key `scenario_toml`, read back by [`crate::replay`]) and the Foxglove
-//! views of [`crate::views`] (`/views/*`), written every [`crate::views::VIEW_PERIOD_S`], and the
-//! node lifecycle log of [`crate::lifecycle`] (`/nodes`: which node started, stopped or was lost
+//! views of [`crate::views`] (`/views/*`), written every [`adcs_scenario::recording::VIEW_PERIOD_S`], and the
+//! node lifecycle log of [`adcs_runtime::lifecycle`] (`/nodes`: which node started, stopped or was lost
 //! at which step).
 //!
 //! # Size
@@ -36,98 +36,18 @@
 //! restarts per chunk: `docs/reliability.md`). Compression runs on the recording thread
 //! ([`COMPRESSION_THREADS`] = 0): a zstd worker pool would hold several MB of job buffers.
 
-use crate::engine::{Observer, StepMessages};
-use crate::lifecycle::{NodeEvent, NodeLog};
-use crate::replay::{META_SCENARIO, META_SCENARIO_TOML, META_SEED};
-use crate::scenario::Scenario;
+use crate::format::*;
 use crate::views::{self, ViewContext};
 use adcs_environment::Epoch;
 use adcs_messages::CdrMessage;
+use adcs_runtime::lifecycle::{NodeEvent, NodeLog};
+use adcs_runtime::{Observer, StepMessages};
+use adcs_scenario::Scenario;
 use serde_json::{Value, json};
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
-
-/// Uncompressed bytes per chunk, at most (a chunk also closes every [`CHUNK_STEPS`]).
-pub const CHUNK_BYTES: u64 = 1 << 20;
-/// A chunk is closed, and the file flushed to the operating system, after every this many
-/// steps whose bus messages are recorded: a recorder killed with `kill -9` (or a machine that
-/// loses the process) leaves a file readable up to its last closed chunk, so at most this many
-/// recorded steps are lost. Counted in steps, not wall time, so that the same scenario gives
-/// the same bytes on every transport and at every speed.
-pub const CHUNK_STEPS: u64 = 30;
-/// Chunk compression.
-pub const COMPRESSION: mcap::Compression = mcap::Compression::Zstd;
-/// zstd level 1: on our recordings both smaller (−6 %) and faster (−30 % time) than the
-/// library's default level 3; lz4 is +21 % larger for no gain in speed (`docs/recordings.md`).
-pub const COMPRESSION_LEVEL: u32 = 1;
-/// zstd worker threads (0: compress on the recording thread).
-pub const COMPRESSION_THREADS: u32 = 0;
-
-/// Runs longer than this record their bus messages every [`LONG_RUN_BUS_PERIOD_S`] by default
-/// \[s\] (see [`RecordingSpec`]).
-pub const LONG_RUN_S: f64 = views::LONG_RUN_S;
-/// Default bus-message period of runs longer than [`LONG_RUN_S`] \[s\].
-pub const LONG_RUN_BUS_PERIOD_S: f64 = 10.0;
-/// Metadata key (record `run`) of the number of steps between two recorded bus-message steps.
-pub const META_BUS_EVERY_STEPS: &str = "bus_every_steps";
-/// Channel metadata key of a bus channel's layout hash (16 lower-case hex digits).
-pub const LAYOUT_HASH_KEY: &str = "layout_hash";
-/// Channel metadata key of a bus channel's versioned type name (`adcs::Truth::v1`); the schema
-/// is named the ROS 2 way (`adcs/msg/Truth`). Recordings made before this key existed name the
-/// schema by the versioned type name and have no key.
-pub const TYPE_NAME_KEY: &str = "type_name";
-
-/// `[recording]` of a scenario: how often the recorder writes.
-///
-/// Bit-exact replay ([`crate::replay`]) needs the bus messages of every step; a run of 36 h at
-/// 1 s holds 1.5 million of them, whose noisy full-precision `f64`s and 16-byte index entries do
-/// not compress below about 80 MB per simulated day (`docs/recordings.md`). So runs longer than
-/// [`LONG_RUN_S`] record the bus messages of every [`LONG_RUN_BUS_PERIOD_S`] by default (every
-/// channel, all fields, bit-exact values, at 0.1 Hz: plots and reports work, replay refuses), and
-/// `bus_period_s = dt` asks for every step.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RecordingSpec {
-    /// Simulated time between two recorded steps of the bus messages \[s\], rounded to whole
-    /// steps (absent: every step up to [`LONG_RUN_S`], [`LONG_RUN_BUS_PERIOD_S`] beyond).
-    /// Membership changes and the node log are always written.
-    pub bus_period_s: Option<f64>,
-    /// Simulated time between two views \[s\], rounded to whole steps (absent:
-    /// [`views::default_view_period_s`]).
-    pub view_period_s: Option<f64>,
-}
-
-impl RecordingSpec {
-    /// `(bus, views)` periods in steps for a run of `duration_s` at `dt_s`.
-    ///
-    /// # Errors
-    /// A period that is not a positive finite number.
-    pub fn every_steps(&self, duration_s: f64, dt_s: f64) -> Result<(u64, u64), String> {
-        let steps = |name: &str, period_s: f64| {
-            if !(period_s.is_finite() && period_s > 0.0) {
-                return Err(format!(
-                    "[recording] {name} = {period_s}: expected a positive number of seconds"
-                ));
-            }
-            Ok(((period_s / dt_s).round() as u64).max(1))
-        };
-        let bus_default = if duration_s > LONG_RUN_S {
-            LONG_RUN_BUS_PERIOD_S
-        } else {
-            dt_s
-        };
-        Ok((
-            steps("bus_period_s", self.bus_period_s.unwrap_or(bus_default))?,
-            steps(
-                "view_period_s",
-                self.view_period_s
-                    .unwrap_or_else(|| views::default_view_period_s(duration_s)),
-            )?,
-        ))
-    }
-}
 
 /// Where a recorder also sends what it writes, as it writes it: the live view of
 /// `adcs run --foxglove` (crate `adcs-live`). It sees every schema, channel and message of the
@@ -170,7 +90,7 @@ pub struct Recorder {
     scene_deployed: Option<bool>,
     /// Step of the last scene written.
     last_scene_step: u64,
-    /// The node lifecycle log written to `/nodes` (see [`crate::lifecycle`]).
+    /// The node lifecycle log written to `/nodes` (see [`adcs_runtime::lifecycle`]).
     nodes: NodeLog,
     /// Simulation time of the last step recorded \[ns\].
     last_t_ns: i64,
@@ -290,10 +210,10 @@ impl Recorder {
         let mut deploy_steps = Vec::new();
         for e in &scenario.timeline {
             match e {
-                crate::scenario::TimelineEvent::AddWheel { wheel, .. } => {
+                adcs_scenario::TimelineEvent::AddWheel { wheel, .. } => {
                     wheel_names.push((wheel.id, wheel.name.clone()));
                 }
-                crate::scenario::TimelineEvent::Deploy { t_s } => {
+                adcs_scenario::TimelineEvent::Deploy { t_s } => {
                     deploy_steps.push(scenario.event_step(*t_s));
                 }
                 _ => {}
@@ -725,7 +645,7 @@ impl StepBatch {
 /// (a few hundred bytes) into a batch and hands full batches over; encoding, the views and the
 /// compression run beside it. The recorder sees exactly the steps, in the same order, as when
 /// called in line, so the file is the same byte for byte (and the recording thread sets the same
-/// floating-point mode, [`crate::fp`], as the engine's).
+/// floating-point mode, [`adcs_fsw::fp`], as the engine's).
 ///
 /// A recording that fails (a full disk) stops the run at the engine's next hand-over, so up to
 /// [`THREAD_BATCH_STEPS`] × ([`THREAD_BATCHES_IN_FLIGHT`] + 1) steps later than in line.
@@ -749,7 +669,7 @@ impl RecorderThread {
         let thread = std::thread::Builder::new()
             .name("recorder".into())
             .spawn(move || {
-                crate::fp::flush_subnormals_to_zero();
+                adcs_fsw::fp::flush_subnormals_to_zero();
                 let mut result = Ok(());
                 for mut batch in from_engine {
                     result = (0..batch.steps.len())
@@ -844,6 +764,7 @@ mod tests {
         AttitudeBus, BusMessage, DipoleCommand, ModeState, SensorFrame, Truth, WheelCommand,
         WheelStatus, WheelTelemetry,
     };
+    use adcs_scenario::recording::RecordingSpec;
 
     fn path(name: &str) -> std::path::PathBuf {
         std::env::temp_dir().join(format!("adcs-recorder-{}-{name}.mcap", std::process::id()))
@@ -976,7 +897,7 @@ mod tests {
 
         let text = format!(
             "{}\n[recording]\nbus_period_s = 3.0\n",
-            crate::ROLL30_SCENARIO
+            adcs_scenario::ROLL30_SCENARIO
         );
         let scenario = Scenario::parse("roll30+recording", &text).unwrap();
         let p = path("decimated");
@@ -1161,15 +1082,21 @@ mod tests {
     /// byte: more steps than several batches, a partial last batch, wheels that join, views.
     #[test]
     fn the_recording_thread_writes_the_same_bytes_as_the_recorder_in_line() {
-        let scenario = Scenario::parse("roll30", crate::ROLL30_SCENARIO).unwrap();
+        let scenario = Scenario::parse("roll30", adcs_scenario::ROLL30_SCENARIO).unwrap();
         let steps = 3 * THREAD_BATCH_STEPS as u64 + 17;
         let (inline, threaded) = (path("inline"), path("threaded"));
         let mut rec =
-            Recorder::create_for_run(&inline, &scenario, "roll30", crate::ROLL30_SCENARIO).unwrap();
+            Recorder::create_for_run(&inline, &scenario, "roll30", adcs_scenario::ROLL30_SCENARIO)
+                .unwrap();
         feed(&mut rec, steps);
         rec.finish().unwrap();
-        let rec = Recorder::create_for_run(&threaded, &scenario, "roll30", crate::ROLL30_SCENARIO)
-            .unwrap();
+        let rec = Recorder::create_for_run(
+            &threaded,
+            &scenario,
+            "roll30",
+            adcs_scenario::ROLL30_SCENARIO,
+        )
+        .unwrap();
         let mut thread = RecorderThread::spawn(rec).unwrap();
         feed(&mut thread, steps);
         thread.finish().unwrap();

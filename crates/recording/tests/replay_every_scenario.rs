@@ -8,9 +8,11 @@
 //! every one of its recorded outputs bit for bit. A node built differently by replay than by the
 //! engine (the `[modes]` bug of issue 18) fails here at step 0.
 
-use adcs_runtime::replay::{NodeSel, replay_file};
-use adcs_runtime::scenario::TimelineEvent;
-use adcs_runtime::{Engine, Recorder, Scenario};
+use adcs_recording::Recorder;
+use adcs_recording::replay::{NodeSel, replay_file};
+use adcs_runtime::Engine;
+use adcs_scenario::Scenario;
+use adcs_scenario::TimelineEvent;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 

@@ -143,7 +143,7 @@ pub struct SpacecraftSpec {
     #[serde(default)]
     pub initial_attitude_lvlh_euler123_deg: Option<[f64; 3]>,
     /// Outer geometry and centre of mass; default: Infante (thesis §3).
-    #[serde(default, deserialize_with = "crate::scenario_defaults::geometry")]
+    #[serde(default, deserialize_with = "crate::defaults::geometry")]
     pub geometry: Option<Geometry>,
 }
 
@@ -158,7 +158,7 @@ pub struct EnvironmentSpec {
     /// Geomagnetic model: `wmm2015`, `wmm2015v2`, `wmm2025`, `igrf14` or `dipole`.
     pub magnetic_model: ModelKind,
     /// Space weather for NRLMSISE-00.
-    #[serde(deserialize_with = "crate::scenario_defaults::space_weather")]
+    #[serde(deserialize_with = "crate::defaults::space_weather")]
     pub space_weather: SpaceWeather,
     /// Which disturbances act.
     pub disturbances: DisturbanceSwitches,
@@ -232,7 +232,7 @@ pub struct WheelSpec {
     pub initial_speed_rpm: f64,
     /// Motor and rotor parameters; default: the table 7 wheel (a partial table keeps the other
     /// values of it).
-    #[serde(default, deserialize_with = "crate::scenario_defaults::wheel_params")]
+    #[serde(default, deserialize_with = "crate::defaults::wheel_params")]
     pub params: Option<WheelParams>,
     /// How this wheel's node shares the control torque: `dot` (default, eq. 132),
     /// `pseudo_inverse` (its row of the central eq. 101–102 for the scenario's initial wheels),
@@ -266,22 +266,22 @@ pub enum SensorName {
 #[serde(deny_unknown_fields)]
 pub struct SensorsSpec {
     /// Coarse gyro parameters.
-    #[serde(default, deserialize_with = "crate::scenario_defaults::gyro_coarse")]
+    #[serde(default, deserialize_with = "crate::defaults::gyro_coarse")]
     pub gyro_coarse: Option<adcs_sensors::gyro::GyroParams>,
     /// Precise gyro parameters.
-    #[serde(default, deserialize_with = "crate::scenario_defaults::gyro_precise")]
+    #[serde(default, deserialize_with = "crate::defaults::gyro_precise")]
     pub gyro_precise: Option<adcs_sensors::gyro::GyroParams>,
     /// Sun sensor parameters.
-    #[serde(default, deserialize_with = "crate::scenario_defaults::sun_sensor")]
+    #[serde(default, deserialize_with = "crate::defaults::sun_sensor")]
     pub sun_sensor: Option<adcs_sensors::sun_sensor::SunSensorParams>,
     /// Inner magnetometer parameters.
-    #[serde(default, deserialize_with = "crate::scenario_defaults::mag_inner")]
+    #[serde(default, deserialize_with = "crate::defaults::mag_inner")]
     pub mag_inner: Option<adcs_sensors::magnetometer::MagnetometerParams>,
     /// Outer magnetometer parameters.
-    #[serde(default, deserialize_with = "crate::scenario_defaults::mag_outer")]
+    #[serde(default, deserialize_with = "crate::defaults::mag_outer")]
     pub mag_outer: Option<adcs_sensors::magnetometer::MagnetometerParams>,
     /// Star tracker parameters.
-    #[serde(default, deserialize_with = "crate::scenario_defaults::star_tracker")]
+    #[serde(default, deserialize_with = "crate::defaults::star_tracker")]
     pub star_tracker: Option<adcs_sensors::star_tracker::StarTrackerParams>,
     /// Devices not carried at all.
     #[serde(default)]
@@ -577,9 +577,9 @@ pub struct Scenario {
     #[serde(default)]
     pub montecarlo: Option<toml::Table>,
     /// `[recording]`: how often the recorder writes the bus messages and the views (absent:
-    /// the defaults of [`crate::recorder::RecordingSpec`]).
+    /// the defaults of [`crate::recording::RecordingSpec`]).
     #[serde(default)]
-    pub recording: crate::recorder::RecordingSpec,
+    pub recording: crate::recording::RecordingSpec,
     /// `[[requirements]]`: what must hold at the end of the run (a run metric of
     /// [`crate::requirements`] and a `max` and/or `min`); `adcs run` exits 3 when one fails.
     #[serde(default)]
@@ -810,7 +810,7 @@ impl Scenario {
                 format!("{e}; expected three finite limits > 0 [A m^2]"),
             )
         })?;
-        adcs_fsw::MtqNode::new(&crate::roles::mtq_config(self))
+        adcs_fsw::MtqNode::new(&crate::nodes::mtq_config(self))
             .map_err(|e| bad("control.detumble", e.to_string()))?;
         if let Some(m) = &self.modes {
             adcs_fsw::modes::machines::Machines::new(m, &sim.start_utc)
@@ -974,7 +974,7 @@ impl Scenario {
         };
         let geometry = sc
             .geometry
-            .unwrap_or_else(|| Geometry::infante(crate::scenario_defaults::INFANTE_COM_OFFSET_X_M));
+            .unwrap_or_else(|| Geometry::infante(crate::defaults::INFANTE_COM_OFFSET_X_M));
         Ok(PlantSetup {
             start,
             dt_s: self.simulation.dt_s,

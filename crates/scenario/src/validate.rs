@@ -6,7 +6,7 @@
 //! ask for a run that never ends ([`MAX_STEPS`], [`MAX_ROTOR_SUBSTEPS`], [`MAX_WHEELS`],
 //! [`MAX_TIMELINE_EVENTS`]).
 
-use crate::scenario::{OrbitSpec, Scenario, ScenarioError, TimelineEvent};
+use crate::{OrbitSpec, Scenario, ScenarioError, TimelineEvent};
 use adcs_environment::parse_utc;
 use adcs_environment::time::{Duration, decimal_year};
 use std::collections::BTreeMap;
@@ -403,7 +403,7 @@ fn check_knowledge(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
     }
     for (i, b) in k.wheels.iter().enumerate() {
         let field = format!("knowledge.wheels[{i}]");
-        if crate::roles::wheel_spec(s, &b.name).is_none() {
+        if crate::nodes::wheel_spec(s, &b.name).is_none() {
             return Err(bad(
                 file,
                 &format!("{field}.name"),
@@ -450,7 +450,7 @@ fn check_wheels(s: &Scenario, file: &str) -> Result<(), ScenarioError> {
             ),
         ));
     }
-    let mut all: Vec<(String, &crate::scenario::WheelSpec)> = s
+    let mut all: Vec<(String, &crate::WheelSpec)> = s
         .devices
         .wheels
         .iter()

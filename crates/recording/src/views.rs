@@ -22,9 +22,9 @@
 //! Values rounded to [`VIEW_DIGITS`] digits compress better as text than as 8-byte doubles, so
 //! the recording would grow, and every reader of views (report, export, the Python reader)
 //! would need protobuf. The views stay JSON; the live view serves the same bytes.
-//! Views are written every [`VIEW_PERIOD_S`] of simulated time by default (the raw bus messages
-//! stay at every step): enough to watch a manoeuvre. Runs longer than [`LONG_RUN_S`] write them
-//! every [`LONG_RUN_VIEW_PERIOD_S`] (`[recording] view_period_s` chooses any period): they are
+//! Views are written every [`VIEW_PERIOD_S`](adcs_scenario::recording::VIEW_PERIOD_S) of simulated time by default (the raw bus messages
+//! stay at every step): enough to watch a manoeuvre. Runs longer than [`LONG_RUN_S`](adcs_scenario::recording::LONG_RUN_S) write them
+//! every [`LONG_RUN_VIEW_PERIOD_S`](adcs_scenario::recording::LONG_RUN_VIEW_PERIOD_S) (`[recording] view_period_s` chooses any period): they are
 //! derived for display, never replayed, and an orbit of 95 min is still drawn with 570 points.
 //!
 //! # Cost
@@ -46,10 +46,10 @@
 //! - The SAR target uses a spherical Earth; the mission machine's index and SAR-scan state are
 //!   [`MISSION_MACHINE`] and [`SAR_SCAN_STATE`] (thesis fig. 73).
 
-use crate::engine::StepMessages;
 use adcs_attitude::{EulerSequence, attitude_matrix, from_thesis, matrix_to_euler, rotation_angle};
 use adcs_environment::constants::R_EARTH_MEAN_M;
 use adcs_environment::{Epoch, frames, gmst_rad};
+use adcs_runtime::StepMessages;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use serde_json::{Value, json};
 
@@ -69,12 +69,6 @@ pub fn round_sig(x: f64) -> f64 {
     (x * scale).round() / scale
 }
 
-/// Default simulated time between two view messages \[s\].
-pub const VIEW_PERIOD_S: f64 = 5.0;
-/// Runs longer than this write their views every [`LONG_RUN_VIEW_PERIOD_S`] by default \[s\].
-pub const LONG_RUN_S: f64 = 6.0 * 3600.0;
-/// Default view period of runs longer than [`LONG_RUN_S`] \[s\].
-pub const LONG_RUN_VIEW_PERIOD_S: f64 = 10.0;
 /// Simulated time between two scene updates when nothing changes \[s\] (a scene is also written
 /// at every change of deployment or wheel membership).
 pub const SCENE_PERIOD_S: f64 = 600.0;
@@ -82,16 +76,6 @@ pub const SCENE_PERIOD_S: f64 = 600.0;
 pub const MISSION_MACHINE: usize = 1;
 /// The mission machine's SAR-scan state (thesis fig. 73: 50).
 pub const SAR_SCAN_STATE: u32 = 50;
-
-/// The default view period of a run of `duration_s` \[s\]: [`VIEW_PERIOD_S`], or
-/// [`LONG_RUN_VIEW_PERIOD_S`] beyond [`LONG_RUN_S`].
-pub fn default_view_period_s(duration_s: f64) -> f64 {
-    if duration_s > LONG_RUN_S {
-        LONG_RUN_VIEW_PERIOD_S
-    } else {
-        VIEW_PERIOD_S
-    }
-}
 
 /// Body box, x ahead × y right × z down \[m\] (thesis §3: 890 × 292 × 250 mm).
 pub const BODY_SIZE_M: [f64; 3] = [0.890, 0.292, 0.250];
@@ -610,8 +594,8 @@ pub fn plot_values(out: &mut Vec<u8>, ctx: &ViewContext, m: &StepMessages<'_>) {
     let a = m.attitude;
     let q_true = from_thesis(t.q_true_bi).ok();
     let (r, v) = (Vector3::from(t.r_gci_m), Vector3::from(t.v_gci_m_s));
-    let euler_lvlh =
-        q_true.map(|q| crate::summary::euler123_in_lvlh_rad(&q, &r, &v).map(f64::to_degrees));
+    let euler_lvlh = q_true
+        .map(|q| adcs_metrics::summary::euler123_in_lvlh_rad(&q, &r, &v).map(f64::to_degrees));
     let rel = |key: [f64; 4], bit: u32| -> (Option<[f64; 3]>, Option<f64>) {
         match (
             q_true,

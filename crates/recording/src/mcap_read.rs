@@ -33,7 +33,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 /// Largest uncompressed chunk accepted \[bytes\]. The recorder closes a chunk every
-/// [`crate::recorder::CHUNK_BYTES`] (1 MiB); other writers' defaults are of the same order.
+/// [`crate::format::CHUNK_BYTES`] (1 MiB); other writers' defaults are of the same order.
 pub const MAX_CHUNK_UNCOMPRESSED: u64 = 256 << 20;
 
 const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
