@@ -6,7 +6,7 @@
 //! `scenarios/detumble_table8.toml` (all physics from `adcs-plant`: orbit, WMM field, gravity
 //! gradient and aerodynamics, the coarse gyro and magnetometer models) from
 //! `ω₀ = 0.05 rad/s` per axis until the true `‖ω‖` reaches 0.02 rad/s (§10.3). The law runs on the
-//! magnetometer–torquer–dither cycle of §10.3 (2 s / 2 s / 1 s, [`DutyCycle::thesis`]): the two
+//! magnetometer–torquer–dither cycle of the scenario's `[control.duty_cycle]` (default §10.3's 2 s / 2 s / 1 s): the two
 //! magnetometer samples of the measure window give `Ḃ` (eq. 168, 1 s apart), the command is
 //! computed at the first actuation step and held for the 2 s window, the dither step commands
 //! no dipole. Gains are table 8's multiples of `k*` (eq. 169) computed from the scenario's
@@ -261,6 +261,23 @@ fn coil_power_w_per_c(m: &Vector3<f64>) -> f64 {
     m.norm_squared()
 }
 
+/// The magnetorquer node's duty cycle (`[control.duty_cycle]`) and the coils' limits
+/// (`[devices.magnetorquers]`) of the study's scenario: the same the closed-loop runs fly.
+struct Coils {
+    duty: DutyCycle,
+    limits: DipoleLimits,
+}
+
+fn coils(scenario: &Scenario) -> Result<Coils, Failure> {
+    Ok(Coils {
+        duty: DutyCycle::new(&scenario.control.duty_cycle)
+            .map_err(|e| Failure::Input(format!("[control.duty_cycle]: {e}")))?,
+        limits: DipoleLimits {
+            max_a_m2: Vector3::from(scenario.devices.magnetorquers.max_dipole_am2),
+        },
+    })
+}
+
 fn detumble_one(
     scenario: &Scenario,
     law: &DetumbleLaw,
@@ -270,9 +287,8 @@ fn detumble_one(
     let setup = scenario.plant_setup().map_err(Failure::Input)?;
     let dt_s = setup.dt_s;
     let mut plant = Plant::new(setup).map_err(|e| Failure::Input(e.to_string()))?;
-    let duty = DutyCycle::thesis();
+    let Coils { duty, limits } = coils(scenario)?;
     let dt_ns = (dt_s * 1e9).round() as u64;
-    let limits = DipoleLimits::infante();
     let mut samples: Vec<(u64, Vector3<f64>)> = Vec::new();
     let mut held = Vector3::zeros();
     let mut energy_j_c = 0.0;
@@ -547,7 +563,7 @@ struct DesatResult {
 fn magnetic_desat(
     setup: &adcs_plant::PlantSetup,
     model: &adcs_geomag::Model,
-    inertia: &Matrix3<f64>,
+    coils: &Coils,
     h0: Vector3<f64>,
     k_per_s: f64,
     max_steps: u64,
@@ -555,8 +571,12 @@ fn magnetic_desat(
 ) -> Result<DesatResult, Failure> {
     let dt_s = setup.dt_s;
     let dt_ns = (dt_s * 1e9).round() as u64;
-    let duty = DutyCycle::thesis();
-    let limits = DipoleLimits::infante();
+    let inertia = &if setup.deployed {
+        setup.inertia_deployed_b
+    } else {
+        setup.inertia_stowed_b
+    };
+    let (duty, limits) = (coils.duty, &coils.limits);
     let mut h = h0;
     let mut held = Vector3::zeros();
     let mut energy = 0.0;
@@ -648,12 +668,13 @@ fn desat(args: &DesatArgs) -> Result<(), Failure> {
     // Figs 65–66: 0.5 N m s absorbed from a tumble; its direction is not given: equal parts on
     // the three body axes.
     let h0 = Vector3::new(1.0, 1.0, 1.0).normalize() * DESAT_START_NMS;
+    let coils = coils(&scenario)?;
     let mut results = Vec::new();
     for f in DESAT_GAIN_FACTORS {
         results.push(magnetic_desat(
             &setup,
             &model,
-            &inertia,
+            &coils,
             h0,
             f * k_prime,
             max_steps,
@@ -665,7 +686,7 @@ fn desat(args: &DesatArgs) -> Result<(), Failure> {
     let mag_pitch = magnetic_desat(
         &setup,
         &model,
-        &inertia,
+        &coils,
         h_pitch0,
         k_prime,
         max_steps,

@@ -85,8 +85,8 @@ pub fn magnetic_torque(m_am2: &Vector3<f64>, b_t: &Vector3<f64>) -> Vector3<f64>
 
 /// Durations of the duty cycle phases in seconds (§10.3), for configuration files; turned into
 /// the integer-nanosecond [`DutyCycle`] by [`DutyCycle::new`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct DutyCycleParams {
     /// Magnetometer reading phase \[s\].
     pub magnetometer_s: f64,
@@ -94,6 +94,12 @@ pub struct DutyCycleParams {
     pub torquer_s: f64,
     /// Dither phase \[s\].
     pub dither_s: f64,
+}
+
+impl Default for DutyCycleParams {
+    fn default() -> Self {
+        Self::thesis()
+    }
 }
 
 impl DutyCycleParams {

@@ -99,10 +99,12 @@ pub struct DipoleLimits {
 }
 
 impl DipoleLimits {
-    /// Infante's torquers: 0.52, 0.52 and 1.0 A m² (thesis §3).
+    /// Infante's torquers: 0.52, 0.52 and 1.0 A m² (thesis §3), as the actuator model has them.
     pub fn infante() -> Self {
         Self {
-            max_a_m2: Vector3::new(0.52, 0.52, 1.0),
+            max_a_m2: Vector3::from(
+                adcs_actuators::magnetorquer::MagnetorquerParams::infante().max_dipole_am2,
+            ),
         }
     }
 

@@ -32,12 +32,13 @@
 //!   why ([`MtqReport::error`]).
 //! - The residual rate of B-dot (field rotation along the orbit, ≈ 2ω₀) is not compensated.
 
+use adcs_actuators::magnetorquer::{DutyCycleParams, MagnetorquerParams};
 use adcs_control::ControlError;
 use adcs_control::detumble::{DetumbleLaw, DipoleLimits, DutyCycle, DutyPhase, DynamicGain};
 use adcs_control::momentum::{k_prime_per_s, magnetic_desaturation_dipole};
 use adcs_messages::{AttitudeBus, DipoleCommand, ModeState, SensorFrame, WheelStatus};
 use nalgebra::Vector3;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::{FswError, check_non_negative, check_positive};
 use crate::modes::{FLAG_DESATURATION, FLAG_DETUMBLING};
@@ -115,14 +116,14 @@ fn default_min_momentum() -> f64 {
 }
 
 /// Magnetic desaturation of the wheels.
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DesaturationConfig {
     /// Desaturate during pointing (default on: the thesis keeps it always on, §10.4.1).
     #[serde(default = "default_true")]
     pub enabled: bool,
     /// `k'` \[1/s\]; absent: eq. 174 from the on-board orbit.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gain_per_s: Option<f64>,
     /// No desaturation while `‖H^w‖` is at or below this \[N m s\] (default 0.005, fig. 65).
     #[serde(default = "default_min_momentum")]
@@ -140,17 +141,8 @@ impl Default for DesaturationConfig {
 }
 
 fn default_max_dipole() -> [f64; 3] {
-    // Infante's torquers (thesis §3).
-    [0.52, 0.52, 1.0]
-}
-fn default_measure() -> f64 {
-    2.0
-}
-fn default_actuate() -> f64 {
-    2.0
-}
-fn default_dither() -> f64 {
-    1.0
+    // Infante's torquers (thesis §3), as the actuator model has them.
+    MagnetorquerParams::infante().max_dipole_am2
 }
 
 /// Configuration of the magnetorquer node.
@@ -165,15 +157,9 @@ pub struct MtqConfig {
     /// Per-axis dipole limits \[A m²\] (default 0.52, 0.52, 1.0).
     #[serde(default = "default_max_dipole")]
     pub max_dipole_am2: [f64; 3],
-    /// Magnetometer window \[s\] (default 2).
-    #[serde(default = "default_measure")]
-    pub measure_s: f64,
-    /// Torquer window \[s\] (default 2).
-    #[serde(default = "default_actuate")]
-    pub actuate_s: f64,
-    /// Dither window \[s\] (default 1).
-    #[serde(default = "default_dither")]
-    pub dither_s: f64,
+    /// The magnetometer / torquer / dither windows \[s\] (default the thesis' 2 s / 2 s / 1 s).
+    #[serde(default)]
+    pub duty_cycle: DutyCycleParams,
 }
 
 /// Inputs of one step.
@@ -286,13 +272,16 @@ impl MtqNode {
             config.desaturation.min_momentum_nms,
         )?;
         let duty = DutyCycle {
-            measure_ns: window_ns("mtq.measure_s", config.measure_s)?,
-            actuate_ns: window_ns("mtq.actuate_s", config.actuate_s)?,
-            dither_ns: window_ns("mtq.dither_s", config.dither_s)?,
+            measure_ns: window_ns(
+                "duty_cycle.magnetometer_s",
+                config.duty_cycle.magnetometer_s,
+            )?,
+            actuate_ns: window_ns("duty_cycle.torquer_s", config.duty_cycle.torquer_s)?,
+            dither_ns: window_ns("duty_cycle.dither_s", config.duty_cycle.dither_s)?,
         };
         if duty.period_ns() == 0 {
             return Err(FswError::Invalid {
-                field: "mtq.measure_s",
+                field: "duty_cycle.magnetometer_s",
                 value: 0.0,
                 expected: "a duty cycle longer than zero",
             });

@@ -60,9 +60,11 @@ pub fn modes_config() -> ModesConfig {
     }
 }
 
-/// The magnetorquer node's configuration: the detumbling law and gain of `[control.detumble]`
-/// and the coil limits of `[devices.magnetorquers]` (defaults: B-dot, k = 8.3765e-3 N m s, the
-/// Infante coils 0.52, 0.52, 1.0 A·m²), on the 2 s / 2 s / 1 s duty cycle of thesis §10.3.
+/// The magnetorquer node's configuration: the detumbling law and gain of `[control.detumble]`,
+/// the desaturation of `[control.desaturation]`, the duty cycle of `[control.duty_cycle]` and the
+/// coil limits of `[devices.magnetorquers]` (defaults: B-dot, k = 8.3765e-3 N m s, desaturation
+/// on with the gain of eq. 174, the 2 s / 2 s / 1 s cycle of thesis §10.3, the Infante coils
+/// 0.52, 0.52, 1.0 A·m²).
 pub fn mtq_config(scenario: &Scenario) -> MtqConfig {
     let d = &scenario.control.detumble;
     MtqConfig {
@@ -74,11 +76,9 @@ pub fn mtq_config(scenario: &Scenario) -> MtqConfig {
             omega_max_rad_s: d.omega_max_deg_s.to_radians(),
             rate_input: d.rate_input,
         },
-        desaturation: Default::default(),
+        desaturation: scenario.control.desaturation,
         max_dipole_am2: scenario.devices.magnetorquers.max_dipole_am2,
-        measure_s: 2.0,
-        actuate_s: 2.0,
-        dither_s: 1.0,
+        duty_cycle: scenario.control.duty_cycle,
     }
 }
 
@@ -306,5 +306,38 @@ mod tests {
             wheel_spec_by_id(&s, 5).map(|w| w.name.as_str()),
             Some("rw5")
         );
+    }
+
+    /// `[control.duty_cycle]` and `[control.desaturation]` reach the magnetorquer node (the one
+    /// home of its windows and desaturation: the scenario), absent they are the thesis'; a bad
+    /// window is refused when the scenario is parsed, naming the section and the field.
+    #[test]
+    fn the_magnetorquer_cycle_and_desaturation_come_from_the_scenario() {
+        let plain = Scenario::parse("roll30", crate::ROLL30_SCENARIO).unwrap();
+        let c = mtq_config(&plain);
+        assert_eq!(
+            (c.duty_cycle.magnetometer_s, c.duty_cycle.torquer_s, c.duty_cycle.dither_s),
+            (2.0, 2.0, 1.0)
+        );
+        assert_eq!(c.desaturation, adcs_fsw::mtq::DesaturationConfig::default());
+        let text = format!(
+            "{}\n[control.duty_cycle]\nmagnetometer_s = 3.0\ndither_s = 0.5\n\
+             [control.desaturation]\ngain_per_s = 1e-4\nenabled = false\n",
+            crate::ROLL30_SCENARIO
+        );
+        let s = Scenario::parse("roll30+", &text).unwrap();
+        let c = mtq_config(&s);
+        assert_eq!(
+            (c.duty_cycle.magnetometer_s, c.duty_cycle.torquer_s, c.duty_cycle.dither_s),
+            (3.0, 2.0, 0.5)
+        );
+        assert_eq!(c.desaturation.gain_per_s, Some(1e-4));
+        assert!(!c.desaturation.enabled);
+        let bad = format!(
+            "{}\n[control.duty_cycle]\ntorquer_s = -1.0\n",
+            crate::ROLL30_SCENARIO
+        );
+        let e = Scenario::parse("bad.toml", &bad).unwrap_err().to_string();
+        assert!(e.contains("bad.toml") && e.contains("duty_cycle.torquer_s"), "{e}");
     }
 }

@@ -478,6 +478,12 @@ pub struct ControlSpec {
     pub target_q_bi: Option<[f64; 4]>,
     /// `[control.detumble]`: the magnetorquer node's detumbling law and gain.
     pub detumble: DetumbleSpec,
+    /// `[control.desaturation]`: the magnetorquer node's magnetic desaturation of the wheels
+    /// (thesis §10.4.1, eq. 172–174).
+    pub desaturation: adcs_fsw::mtq::DesaturationConfig,
+    /// `[control.duty_cycle]`: the magnetorquer node's magnetometer / torquer / dither windows
+    /// (thesis §10.3: 2 s / 2 s / 1 s).
+    pub duty_cycle: adcs_actuators::magnetorquer::DutyCycleParams,
 }
 
 /// Gain `k` of every scenario before `[control.detumble]` existed \[N m s\]: eq. 169's
@@ -526,6 +532,8 @@ impl Default for ControlSpec {
             momentum_management: false,
             target_q_bi: None,
             detumble: DetumbleSpec::default(),
+            desaturation: Default::default(),
+            duty_cycle: Default::default(),
         }
     }
 }
@@ -811,7 +819,7 @@ impl Scenario {
             )
         })?;
         adcs_fsw::MtqNode::new(&crate::nodes::mtq_config(self))
-            .map_err(|e| bad("control.detumble", e.to_string()))?;
+            .map_err(|e| bad("control (the magnetorquer node)", e.to_string()))?;
         if let Some(m) = &self.modes {
             adcs_fsw::modes::machines::Machines::new(m, &sim.start_utc)
                 .map_err(|e| bad("modes", e.to_string()))?;

@@ -193,9 +193,9 @@ fn config_rejects_unknown_fields_and_bad_values() {
         })
     ));
     let mut c = config();
-    c.measure_s = 0.0;
-    c.actuate_s = 0.0;
-    c.dither_s = 0.0;
+    c.duty_cycle.magnetometer_s = 0.0;
+    c.duty_cycle.torquer_s = 0.0;
+    c.duty_cycle.dither_s = 0.0;
     assert!(MtqNode::new(&c).is_err());
     let dup = [WheelStatus::default(), WheelStatus::default()];
     assert!(wheel_momentum_b(&dup).is_err());
