@@ -21,6 +21,7 @@ mod run;
 mod scenario;
 mod sensor;
 mod study;
+mod wheel;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -61,6 +62,17 @@ impl std::fmt::Display for Failure {
         match self {
             Failure::Input(m) | Failure::Run(m) | Failure::Requirement(m) => f.write_str(m),
             Failure::OutputClosed => f.write_str("the reader of the output went away"),
+        }
+    }
+}
+
+/// The launcher's errors by whose fault they are: the caller's input (exit code 2) or the run (1).
+impl From<adcs_launcher::LaunchError> for Failure {
+    fn from(e: adcs_launcher::LaunchError) -> Self {
+        if e.is_bad_input() {
+            Failure::Input(e.to_string())
+        } else {
+            Failure::Run(e.to_string())
         }
     }
 }
@@ -122,7 +134,7 @@ enum Command {
     Bus(bus::BusCommand),
     /// Hot-plug wheels into a running `--transport ipc` run.
     #[command(subcommand)]
-    Wheel(run::control::WheelCommand),
+    Wheel(wheel::WheelCommand),
 }
 
 /// Parses the command line, runs the command, reports a failure on one line.
@@ -144,8 +156,8 @@ pub fn main() -> ExitCode {
         Command::Study(cmd) => study::run(&cmd),
         Command::MonteCarlo(cmd) => montecarlo::run(&cmd),
         Command::Bus(cmd) => bus::run(&cmd),
-        Command::Ps => run::control::ps(),
-        Command::Wheel(cmd) => run::control::wheel(&cmd),
+        Command::Ps => wheel::ps(),
+        Command::Wheel(cmd) => wheel::wheel(&cmd),
     };
     match result {
         Ok(()) | Err(Failure::OutputClosed) => ExitCode::SUCCESS,
