@@ -6,7 +6,7 @@
 use super::{Failure, plot_failure};
 use adcs_attitude::{from_thesis, rotation_angle};
 use adcs_environment::{Epoch, frames, gmst_rad};
-use adcs_messages::{ModeState, SensorFrame};
+use adcs_messages::{MembershipChange, ModeState, SensorFrame, main_mode, mode_flags};
 use adcs_plot::{
     Axis, Figure, LegendPos, LineStyle, Marker, PALETTE, Panel, RefLine, Rgb, Series, Shade,
     to_png, to_svg,
@@ -59,7 +59,8 @@ struct Record {
     wheel_momentum: BTreeMap<u64, (Vec<f64>, Vec<f64>)>,
     /// Mode manager flags (`ModeState::flags`), one per truth step.
     mode_flags: Vec<u32>,
-    /// Wheel momentum in body axes Σ hₗ aₗ from the wheel nodes' reports: (t, [x, y, z]).
+    /// Wheel momentum in body axes Σ hₗ aₗ as the recorder's plot view has it
+    /// (`/views/plot` `wheel_momentum_body_nms`, at the view period): (t, [x, y, z]).
     wheel_body: (Vec<f64>, [Vec<f64>; 3]),
     /// Step length \[s\].
     dt_s: f64,
@@ -88,13 +89,6 @@ struct Event {
 /// Panel title of a figure whose channels are absent from the recording.
 const NO_DATA: &str = "no data in this recording";
 
-/// Mode-manager flags of the control laws (`adcs_fsw::modes::FLAG_*`, thesis table 10).
-const FLAG_LAWS: [(u32, &str); 3] = [
-    (1 << 0, "detumbling (B-dot, magnetorquers)"),
-    (1 << 1, "PD regulation (wheels)"),
-    (1 << 2, "desaturation (magnetorquers)"),
-];
-
 fn f64s<const N: usize>(v: &Value, key: &str) -> Option<[f64; N]> {
     let a = v.get(key)?.as_array()?;
     let mut out = [0.0; N];
@@ -114,8 +108,6 @@ struct PendingStep {
     sensors_valid: u32,
     sar: bool,
     battery: f64,
-    /// Σ hₗ aₗ of the wheel nodes' statuses (wheel id order within a step).
-    wheel_body: Option<[f64; 3]>,
 }
 
 impl Default for PendingStep {
@@ -128,7 +120,6 @@ impl Default for PendingStep {
             sensors_valid: 0,
             sar: false,
             battery: f64::NAN,
-            wheel_body: None,
         }
     }
 }
@@ -161,19 +152,24 @@ fn read(path: &Path) -> Result<Record, Failure> {
     let mut pending: BTreeMap<u64, PendingStep> = BTreeMap::new();
     // (step, log time) of the first two truths: the step length.
     let mut first_truths: Vec<(u64, u64)> = Vec::new();
-    let mut body_steps: Vec<u64> = Vec::new();
     let mut truths = 0u64;
     let keep = |t: &str| {
         matches!(
             t,
-            "/truth" | "/attitude" | "/modes" | "/sensors" | "/views/sar_target" | "/membership"
-        ) || (t.starts_with("/wheel/") && (t.ends_with("/status") || t.ends_with("/telemetry")))
+            "/truth"
+                | "/attitude"
+                | "/modes"
+                | "/sensors"
+                | "/views/sar_target"
+                | "/views/plot"
+                | "/membership"
+        ) || (t.starts_with("/wheel/") && t.ends_with("/telemetry"))
     };
     let (meta, _, truncated) = for_each_message(path, &keep, &mut |topic, log_time, v| {
         let step = v.get("step").and_then(Value::as_u64).unwrap_or(0);
         // Every `thin`-th recorded step of the bus channels (events are all kept).
         let thinned_out = thin > 1
-            && !matches!(topic, "/membership" | "/views/sar_target")
+            && !matches!(topic, "/membership" | "/views/sar_target" | "/views/plot")
             && !(step / bus_every).is_multiple_of(thin);
         if thinned_out {
             return Ok(());
@@ -182,7 +178,7 @@ fn read(path: &Path) -> Result<Record, Failure> {
             "/membership" => {
                 let change = v["change"].as_u64().unwrap_or(u64::MAX);
                 // The wheels that are there from the start are not events.
-                if step > 0 || change != 0 {
+                if step > 0 || change != u64::from(u32::from(MembershipChange::Joined)) {
                     let id = v["wheel_id"].as_u64().unwrap_or(0);
                     let name: String = v["name"]
                         .as_array()
@@ -197,11 +193,11 @@ fn read(path: &Path) -> Result<Record, Failure> {
                     } else {
                         name
                     };
-                    let what = match change {
-                        0 => "joins",
-                        1 => "leaves",
-                        2 => "lost",
-                        3 => "fails",
+                    let what = match u32::try_from(change).map(MembershipChange::try_from) {
+                        Ok(Ok(MembershipChange::Joined)) => "joins",
+                        Ok(Ok(MembershipChange::Left)) => "leaves",
+                        Ok(Ok(MembershipChange::Lost)) => "lost",
+                        Ok(Ok(MembershipChange::Failed)) => "fails",
                         _ => "changes",
                     };
                     rec.membership.push((step, format!("{name} {what}")));
@@ -212,6 +208,23 @@ fn read(path: &Path) -> Result<Record, Failure> {
                 if let (Some(lon), Some(lat)) = (v["longitude"].as_f64(), v["latitude"].as_f64()) {
                     rec.sar_lon_deg.push(lon);
                     rec.sar_lat_deg.push(lat);
+                }
+                return Ok(());
+            }
+            "/views/plot" => {
+                // Σ hₗ aₗ as the recorder computed it, while wheels report.
+                let reporting = v["wheel_momentum_nms"]
+                    .as_object()
+                    .is_some_and(|w| !w.is_empty());
+                if let (true, Some(t_s), Some(h)) = (
+                    reporting,
+                    v["t_s"].as_f64(),
+                    f64s::<3>(&v, "wheel_momentum_body_nms"),
+                ) {
+                    rec.wheel_body.0.push(t_s);
+                    for (column, hi) in rec.wheel_body.1.iter_mut().zip(h) {
+                        column.push(hi);
+                    }
                 }
                 return Ok(());
             }
@@ -251,30 +264,22 @@ fn read(path: &Path) -> Result<Record, Failure> {
                     entry.battery = v["battery_level"].as_f64().unwrap_or(f64::NAN);
                 }
             }
-            _ => {
-                if let (Some(axis), Some(h)) = (f64s::<3>(&v, "axis_b"), v["momentum_nms"].as_f64())
-                {
-                    let sum = entry.wheel_body.get_or_insert([0.0; 3]);
-                    for i in 0..3 {
-                        sum[i] += h * axis[i];
-                    }
-                }
-            }
+            _ => {}
         }
         // The recorder writes steps in order: a step two behind the newest is complete.
         while let Some((&s, _)) = pending.first_key_value() {
             if s + 2 > step {
                 break;
             }
-            if let Some((s, p)) = pending.pop_first() {
-                finish_step(&mut rec, &mut body_steps, s, p);
+            if let Some((_, p)) = pending.pop_first() {
+                finish_step(&mut rec, p);
             }
         }
         Ok(())
     })
     .map_err(Failure::Input)?;
-    while let Some((s, p)) = pending.pop_first() {
-        finish_step(&mut rec, &mut body_steps, s, p);
+    while let Some((_, p)) = pending.pop_first() {
+        finish_step(&mut rec, p);
     }
     if let Some(why) = truncated {
         eprintln!(
@@ -297,7 +302,6 @@ fn read(path: &Path) -> Result<Record, Failure> {
     for (t, _) in rec.wheel_momentum.values_mut() {
         t.iter_mut().for_each(|s| *s *= dt);
     }
-    rec.wheel_body.0 = body_steps.iter().map(|s| *s as f64 * dt).collect();
     rec.dt_s = dt;
     rec.scenario = meta
         .get(META_SCENARIO_TOML)
@@ -306,13 +310,7 @@ fn read(path: &Path) -> Result<Record, Failure> {
 }
 
 /// Appends one complete step's signals to `rec`.
-fn finish_step(rec: &mut Record, body_steps: &mut Vec<u64>, step: u64, p: PendingStep) {
-    if let Some(h) = p.wheel_body {
-        body_steps.push(step);
-        for (column, hi) in rec.wheel_body.1.iter_mut().zip(h) {
-            column.push(hi);
-        }
-    }
+fn finish_step(rec: &mut Record, p: PendingStep) {
     let Some((log_time, v)) = p.truth else { return };
     let (Some(q), Some(w), Some(r), Some(vel)) = (
         f64s::<4>(&v, "q_true_bi"),
@@ -399,27 +397,6 @@ fn bands(t: &[f64], flag: impl Fn(usize) -> bool) -> Vec<(f64, f64)> {
         out.push((s, *end));
     }
     out
-}
-
-/// The state of the main attitude machine as figs 69–70 label it (parent a0…a4, child x:
-/// 0 regulation off, 1 on, 2 no power).
-fn mode_name(code: u32) -> String {
-    let parent = match code / 10 {
-        0 => "stand-by",
-        1 => "detumbling",
-        2 => "regulation possible",
-        3 => "deploying",
-        4 => "ready",
-        _ => return format!("a{code}"),
-    };
-    let child = match (code / 10, code % 10) {
-        (0 | 1, _) => "",
-        (_, 0) => ", regulation off",
-        (_, 1) => ", regulation on",
-        (_, 2) => ", no power",
-        _ => ", ?",
-    };
-    format!("a{code} {parent}{child}")
 }
 
 fn save(figure: &Figure, dir: &Path, stem: &str) -> Result<String, Failure> {
@@ -670,7 +647,7 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
         for (i, (a, b)) in spans.iter().enumerate() {
             let mut shade = Shade::new(*a, *b).map_err(plot_failure)?.color(colour);
             if Some(i) == widest {
-                shade = shade.label(mode_name(*m));
+                shade = shade.label(main_mode::name(*m));
             }
             euler = euler.shade(shade);
         }
@@ -687,7 +664,7 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
                 modes
                     .iter()
                     .enumerate()
-                    .map(|(k, m)| (k as f64, mode_name(*m))),
+                    .map(|(k, m)| (k as f64, main_mode::name(*m))),
             ),
     )
     .title("main attitude state (figs 69–70)")
@@ -748,9 +725,12 @@ fn figures(rec: &Record, dir: &Path) -> Result<Vec<(String, String)>, Failure> {
     ));
 
     // Control laws in force and ε (fig. 82): one bar per law where its mode flag is set.
-    let law_names: Vec<String> = FLAG_LAWS.iter().map(|(_, n)| n.to_string()).collect();
+    let law_names: Vec<String> = mode_flags::CONTROL_LAWS
+        .iter()
+        .map(|&bit| mode_flags::name(bit).unwrap_or("?").to_string())
+        .collect();
     let mut laws = gantt(x(), &law_names)?.title("control law in force");
-    for (k, (bit, _)) in FLAG_LAWS.iter().enumerate() {
+    for (k, bit) in mode_flags::CONTROL_LAWS.iter().enumerate() {
         let on = bands(t, |i| rec.mode_flags[i] & bit != 0);
         laws = laws.series(bar(k, &on, t)?.color(PALETTE[k]));
     }

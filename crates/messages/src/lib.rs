@@ -29,8 +29,9 @@
 //! # Limitations
 //! - The hash covers field names and type *spellings*: renaming a field changes the hash (on
 //!   purpose), but an alias type with another spelling would too.
-//! - `main_mode` and the sub-machine states of [`ModeState`] are raw `u32`: their enumerations belong
-//!   to the mode-manager crate (thesis chapter 11, tables 9–11).
+//! - `main_mode` and the sub-machine states of [`ModeState`] are raw `u32`: their transitions belong
+//!   to the mode-manager crate (thesis chapter 11, tables 9–11); [`main_mode`] names the main
+//!   machine's states and [`mode_flags`] the flags.
 //! - At most [`MAX_WHEELS`] = 16 wheels (fixed arrays in [`Truth`]).
 //!
 //! # Example
@@ -99,6 +100,78 @@ pub mod mode_flags {
     /// `adcs_fsw::modes::machines::SURVIVAL_STATES`) and asks the platform to shed to its survival load
     /// (`[power] loads.survival_base_w`).
     pub const FLAG_SURVIVAL: u32 = 1 << 20;
+
+    /// Every flag, in bit order, with what it means in words (a report's or a log's label).
+    pub const NAMES: [(u32, &str); 21] = [
+        (FLAG_DETUMBLING, "detumbling (B-dot, magnetorquers)"),
+        (FLAG_REGULATION, "PD regulation (wheels)"),
+        (FLAG_DESATURATION, "desaturation (magnetorquers)"),
+        (FLAG_SOLAR_PANELS, "deploy the solar panels"),
+        (FLAG_OUTER_MAG_DEPLOY, "deploy the outer magnetometer"),
+        (FLAG_DYNAMIC_CONTROL, "dynamic control gains"),
+        (FLAG_SUN_SENSOR, "sun sensor"),
+        (FLAG_STAR_TRACKER, "star tracker"),
+        (FLAG_COARSE_GYRO, "coarse gyroscope"),
+        (FLAG_PRECISE_GYRO, "precise gyroscope"),
+        (FLAG_INNER_MAG, "inner magnetometer"),
+        (FLAG_OUTER_MAG, "outer magnetometer"),
+        (FLAG_MAGNETORQUERS, "magnetorquers powered"),
+        (FLAG_WHEELS, "wheels powered"),
+        (FLAG_SAR_READY, "SAR ready"),
+        (FLAG_READY, "ready"),
+        (FLAG_MISSION_MODE, "mission mode"),
+        (FLAG_SAR_STATUS, "SAR status"),
+        (FLAG_ECLIPSE, "eclipse"),
+        (FLAG_PRE_ECLIPSE, "pre-eclipse"),
+        (FLAG_SURVIVAL, "survival"),
+    ];
+
+    /// The flags that choose the control law in force (thesis table 10), in that order.
+    pub const CONTROL_LAWS: [u32; 3] = [FLAG_DETUMBLING, FLAG_REGULATION, FLAG_DESATURATION];
+
+    /// The label of flag `bit` ([`NAMES`]); `None` for a value that is not one flag.
+    pub fn name(bit: u32) -> Option<&'static str> {
+        NAMES.iter().find(|(b, _)| *b == bit).map(|(_, n)| *n)
+    }
+}
+
+/// The states of the main attitude machine in [`ModeState::main_mode`] as thesis figs 69–70
+/// label them: `a` and a code whose tens are the parent state (fig. 69) and whose units are the
+/// child state inside the regulating parents 2x–4x (fig. 70). Both mode managers use this
+/// coding (the minimal one its states 0, 10 and 20).
+pub mod main_mode {
+    /// The parent states (the code's tens) and their names.
+    pub const PARENTS: [(u32, &str); 5] = [
+        (0, "stand-by"),
+        (1, "detumbling"),
+        (2, "regulation possible"),
+        (3, "deploying"),
+        (4, "ready"),
+    ];
+
+    /// The child states of the regulating parents 2x–4x (the code's units) and their names.
+    pub const CHILDREN: [(u32, &str); 3] =
+        [(0, "regulation off"), (1, "regulation on"), (2, "no power")];
+
+    /// The first parent whose states have children ([`CHILDREN`]).
+    pub const FIRST_REGULATING_PARENT: u32 = 2;
+
+    /// The state's label, `a20 regulation possible, regulation off`; `a<code>` alone for a code
+    /// the machine does not have, `?` for a child it does not have.
+    pub fn name(code: u32) -> String {
+        let (parent, child) = (code / 10, code % 10);
+        let Some((_, parent_name)) = PARENTS.iter().find(|(p, _)| *p == parent) else {
+            return format!("a{code}");
+        };
+        if parent < FIRST_REGULATING_PARENT {
+            return format!("a{code} {parent_name}");
+        }
+        let child_name = CHILDREN
+            .iter()
+            .find(|(c, _)| *c == child)
+            .map_or("?", |(_, n)| *n);
+        format!("a{code} {parent_name}, {child_name}")
+    }
 }
 pub use cdr::{CdrError, CdrMessage};
 
@@ -1124,6 +1197,40 @@ pub fn parse_service_name(name: &str) -> Result<(Service, Option<u32>), ServiceN
 mod tests {
     use super::*;
     use core::mem::{align_of, size_of};
+
+    #[test]
+    fn every_mode_flag_is_one_bit_named_once_in_bit_order() {
+        for (i, (bit, name)) in mode_flags::NAMES.iter().enumerate() {
+            assert_eq!(*bit, 1 << i, "{name}");
+            assert_eq!(mode_flags::name(*bit), Some(*name));
+        }
+        // Bit 21 is no flag; nor is a combination of two.
+        assert_eq!(mode_flags::name(1 << mode_flags::NAMES.len()), None);
+        assert_eq!(
+            mode_flags::name(mode_flags::FLAG_DETUMBLING | mode_flags::FLAG_REGULATION),
+            None
+        );
+        for law in mode_flags::CONTROL_LAWS {
+            assert!(mode_flags::name(law).is_some());
+        }
+    }
+
+    #[test]
+    fn main_mode_names_follow_the_thesis_labels() {
+        assert_eq!(main_mode::name(0), "a0 stand-by");
+        assert_eq!(main_mode::name(10), "a10 detumbling");
+        // a12 is detumbling in survival: the child digit is not shown below the regulating
+        // parents.
+        assert_eq!(main_mode::name(12), "a12 detumbling");
+        assert_eq!(
+            main_mode::name(20),
+            "a20 regulation possible, regulation off"
+        );
+        assert_eq!(main_mode::name(31), "a31 deploying, regulation on");
+        assert_eq!(main_mode::name(42), "a42 ready, no power");
+        assert_eq!(main_mode::name(47), "a47 ready, ?");
+        assert_eq!(main_mode::name(50), "a50");
+    }
 
     /// Official FNV-1a 64 test vectors (FNV reference test suite, `test_fnv.c`, also reproduced
     /// with `python3 -c` from the algorithm text): "", "a", "foobar".

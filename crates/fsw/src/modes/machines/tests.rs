@@ -425,3 +425,24 @@ fn bad_thresholds_are_refused_by_name() {
     let e = Machines::new(&c, START).unwrap_err().to_string();
     assert!(e.contains("modes.sar.utc"), "{e}");
 }
+
+/// The report names the main machine's states from the message crate's table
+/// (`adcs_messages::main_mode`): every state this machine can be in has a name there.
+#[test]
+fn every_state_of_the_main_machine_has_its_thesis_name() {
+    for r in MAIN.rows {
+        for code in [r.from, r.to] {
+            let name = adcs_messages::main_mode::name(code);
+            assert!(
+                name.len() > format!("a{code}").len() && !name.ends_with('?'),
+                "state {code}: {name}"
+            );
+        }
+    }
+    // The minimal mode manager's states too.
+    use crate::modes::MainMode;
+    for mode in [MainMode::Standby, MainMode::Detumble, MainMode::Pointing] {
+        let code = u32::from(mode);
+        assert_ne!(adcs_messages::main_mode::name(code), format!("a{code}"));
+    }
+}
