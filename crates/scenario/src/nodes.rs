@@ -316,7 +316,11 @@ mod tests {
         let plain = Scenario::parse("roll30", crate::ROLL30_SCENARIO).unwrap();
         let c = mtq_config(&plain);
         assert_eq!(
-            (c.duty_cycle.magnetometer_s, c.duty_cycle.torquer_s, c.duty_cycle.dither_s),
+            (
+                c.duty_cycle.magnetometer_s,
+                c.duty_cycle.torquer_s,
+                c.duty_cycle.dither_s
+            ),
             (2.0, 2.0, 1.0)
         );
         assert_eq!(c.desaturation, adcs_fsw::mtq::DesaturationConfig::default());
@@ -328,7 +332,11 @@ mod tests {
         let s = Scenario::parse("roll30+", &text).unwrap();
         let c = mtq_config(&s);
         assert_eq!(
-            (c.duty_cycle.magnetometer_s, c.duty_cycle.torquer_s, c.duty_cycle.dither_s),
+            (
+                c.duty_cycle.magnetometer_s,
+                c.duty_cycle.torquer_s,
+                c.duty_cycle.dither_s
+            ),
             (3.0, 2.0, 0.5)
         );
         assert_eq!(c.desaturation.gain_per_s, Some(1e-4));
@@ -338,6 +346,9 @@ mod tests {
             crate::ROLL30_SCENARIO
         );
         let e = Scenario::parse("bad.toml", &bad).unwrap_err().to_string();
-        assert!(e.contains("bad.toml") && e.contains("duty_cycle.torquer_s"), "{e}");
+        assert!(
+            e.contains("bad.toml") && e.contains("duty_cycle.torquer_s"),
+            "{e}"
+        );
     }
 }
