@@ -405,7 +405,11 @@ pub fn ut_seconds_of_day(epoch: &Epoch) -> f64 {
 /// 365.99… (366.99… in leap years) at the end of the year.
 #[must_use]
 pub fn day_of_year(epoch: &Epoch) -> f64 {
-    let (y, mo, d, ns_of_day) = utc_parts(epoch);
+    day_of_year_of(utc_parts(epoch))
+}
+
+/// [`day_of_year`] from the epoch's UTC parts (year, month, day, nanoseconds of the day).
+fn day_of_year_of((y, mo, d, ns_of_day): (i32, u32, u32, i64)) -> f64 {
     let y64 = i64::from(y);
     let day_number = mjd_of_date(y64, i64::from(mo), i64::from(d)) - mjd_of_date(y64, 1, 1) + 1;
     day_number as f64 + ns_of_day as f64 / NANOSECONDS_PER_DAY as f64
@@ -424,8 +428,10 @@ pub fn year_and_day_of_year(epoch: &Epoch) -> (i32, u32) {
 /// day of year of [`day_of_year`] (so 2025-01-01 0 h UTC is exactly 2025.0).
 #[must_use]
 pub fn decimal_year(epoch: &Epoch) -> f64 {
-    let (y, _, _, _) = utc_parts(epoch);
-    f64::from(y) + (day_of_year(epoch) - 1.0) / f64::from(days_in_year(y))
+    // One calendar conversion for both the year and the day of year (it is the costly part).
+    let parts = utc_parts(epoch);
+    let y = parts.0;
+    f64::from(y) + (day_of_year_of(parts) - 1.0) / f64::from(days_in_year(y))
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -517,15 +517,41 @@ impl Model {
         epoch_year: f64,
         with_rate: bool,
     ) -> ([f64; 3], [f64; 3]) {
-        let c = self.evaluate_coefficients_with(epoch_year, with_rate);
         let basis = Basis::new(r_m, sin_lat_c, cos_lat_c, lon_rad, self.degree);
+        if !with_rate {
+            let (g, h) = self.field_coefficients(epoch_year);
+            return (basis.components(&g, &h, self.degree), [0.0; 3]);
+        }
+        let c = self.evaluate_coefficients_with(epoch_year, true);
         let b = basis.components(&c.g, &c.h, self.degree);
-        let db = if with_rate {
-            basis.components(&c.g_dot, &c.h_dot, self.degree)
-        } else {
-            [0.0; 3]
-        };
+        let db = basis.components(&c.g_dot, &c.h_dot, self.degree);
         (b, db)
+    }
+
+    /// `g` and `h` at `epoch_year`, as [`Model::evaluate_coefficients_with`] computes them, for
+    /// the field alone (the simulator's every-step case): a secular model writes each slot once
+    /// (no zeroing of four arrays first, no rates).
+    fn field_coefficients(&self, epoch_year: f64) -> (Coeffs, Coeffs) {
+        let last = idx(self.degree, self.degree);
+        match &self.coefficients {
+            Coefficients::Secular {
+                epoch_year: t0,
+                g,
+                h,
+                g_dot,
+                h_dot,
+            } => {
+                let dt = epoch_year - t0;
+                let at = |c: &Coeffs, c_dot: &Coeffs| -> Coeffs {
+                    std::array::from_fn(|k| if k <= last { c[k] + dt * c_dot[k] } else { 0.0 })
+                };
+                (at(g, g_dot), at(h, h_dot))
+            }
+            Coefficients::Snapshots { .. } => {
+                let c = self.evaluate_coefficients_with(epoch_year, false);
+                (c.g, c.h)
+            }
+        }
     }
 
     /// Field (nT) and rate (nT/yr) in geodetic NED, after all checks.

@@ -563,23 +563,67 @@ const G_CM3_TO_KG_M3: f64 = 1.0e3;
 
 /// Evaluates NRLMSISE-00 (`gtd7`, plus the `gtd7d` drag density) for `input` with `switches`.
 ///
-/// Pure and thread-safe. Errors name the first invalid field.
+/// Pure and thread-safe. Errors name the first invalid field. For many evaluations along an
+/// orbit, [`Evaluator`] gives the same bits faster.
 pub fn evaluate(input: &Input, switches: &Switches) -> Result<Output, Error> {
-    let model_input = input.validate(switches)?;
-    let flags = Flags::from_switches(&switches.values);
-    let raw = model::gtd7(&model_input, &flags);
+    Evaluator::new().evaluate(input, switches)
+}
+
+/// NRLMSISE-00 for a sequence of evaluations: keeps the terms that depend only on the day of
+/// year, F10.7, F10.7A, daily Ap and the switches (the day-of-year harmonics and the solar and
+/// magnetic activity functions of each coefficient row, ≈ 40 % of the model's cosines and
+/// exponentials at 500 km) from one call to the next, and recomputes them when any of those
+/// inputs changes.
+///
+/// Every result is bit for bit [`evaluate`]'s for the same input, whatever was evaluated before:
+/// the kept terms are computed by the same expressions in the same order.
+///
+/// ```
+/// use adcs_nrlmsise00::{Evaluator, Input, Switches, evaluate};
+/// let mut model = Evaluator::new();
+/// for ut_s in [0.0, 1.0, 2.0] {
+///     let input = Input::new(172, ut_s, 500.0, 60.0, -70.0, 150.0, 150.0, 4.0);
+///     let out = model.evaluate(&input, &Switches::default())?;
+///     assert_eq!(out, evaluate(&input, &Switches::default())?);
+/// }
+/// # Ok::<(), adcs_nrlmsise00::Error>(())
+/// ```
+#[derive(Debug, Clone, Default)]
+pub struct Evaluator {
+    day: model::DayCache,
+}
+
+impl Evaluator {
+    /// An evaluator with nothing kept yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// As [`evaluate`], reusing the day's terms of the previous calls when they still apply.
+    ///
+    /// # Errors
+    /// As [`evaluate`]: the first invalid input field.
+    pub fn evaluate(&mut self, input: &Input, switches: &Switches) -> Result<Output, Error> {
+        let model_input = input.validate(switches)?;
+        let flags = Flags::from_switches(&switches.values);
+        Ok(output_of(&model::gtd7(&model_input, &flags, &mut self.day)))
+    }
+}
+
+/// The SI output of a raw (CGS) `gtd7` result.
+fn output_of(raw: &model::RawOutput) -> Output {
     let mut n_m3 = [0.0; 9];
     for species in Species::ALL {
         let i = species.c_index();
         n_m3[i] = raw.d[i] * PER_CM3_TO_PER_M3;
     }
-    Ok(Output {
+    Output {
         n_m3,
         rho_gtd7_kg_m3: raw.d[5] * G_CM3_TO_KG_M3,
         rho_gtd7d_kg_m3: model::gtd7d_mass_density(&raw.d) * G_CM3_TO_KG_M3,
         t_exo_k: raw.t[0],
         t_alt_k: raw.t[1],
-    })
+    }
 }
 
 #[cfg(test)]

@@ -16,6 +16,12 @@
 //! - Output is always CGS internally (switch 0 = 0); the public API converts to SI once.
 //! - The diagnostic `printf`s of `dnet` and `splint` are dropped; their fall-back values are kept.
 //! - `spline` uses a stack buffer instead of `malloc`.
+//! - The terms of each `globe7`/`glob7s` coefficient row that depend only on the day of year,
+//!   F10.7, F10.7A, daily Ap and the switches (the `cd*` day-of-year cosines, `t[0]`, `f1`, `f2`,
+//!   `apdf`, the day factors of `glob7s`' longitudinal term) are computed by the same
+//!   expressions in a [`DayCache`] that [`crate::Evaluator`] keeps between calls; `cos`/`sin` of
+//!   the longitude are computed once per evaluation instead of once per row. Same operations in
+//!   the same order: the same bits.
 
 use crate::coefficients::{PAVGM, PD, PDL, PDM, PMA, PS, PT, PTL, PTM};
 
@@ -98,8 +104,199 @@ const SR: f64 = 7.2722e-5;
 /// Gas constant in the reference's units.
 const RGAS: f64 = 831.4;
 
-/// Per-evaluation state: the globals of the C code.
-struct Context {
+/// A coefficient row of `globe7`, as `gts7` passes them.
+#[derive(Debug, Clone, Copy)]
+enum Globe7Row {
+    Pt,
+    Ps,
+    Pd(usize),
+}
+
+impl Globe7Row {
+    fn coeffs(self) -> &'static [f64; 150] {
+        match self {
+            Self::Pt => &PT,
+            Self::Ps => &PS,
+            Self::Pd(i) => &PD[i],
+        }
+    }
+
+    /// Slot in [`DayCache::globe7`].
+    fn slot(self) -> usize {
+        match self {
+            Self::Pt => 0,
+            Self::Ps => 1,
+            Self::Pd(i) => 2 + i,
+        }
+    }
+}
+
+/// A coefficient row of `glob7s`.
+#[derive(Debug, Clone, Copy)]
+enum Glob7sRow {
+    Ptl(usize),
+    Pma(usize),
+}
+
+impl Glob7sRow {
+    fn coeffs(self) -> &'static [f64; 100] {
+        match self {
+            Self::Ptl(i) => &PTL[i],
+            Self::Pma(i) => &PMA[i],
+        }
+    }
+
+    /// Slot in [`DayCache::glob7s`].
+    fn slot(self) -> usize {
+        match self {
+            Self::Ptl(i) => i,
+            Self::Pma(i) => PTL.len() + i,
+        }
+    }
+}
+
+/// The terms of one `globe7` row that depend only on the day of year, F10.7, F10.7A, daily Ap
+/// and the switches: computed by the reference's own expressions, so a kept value has the bits
+/// a fresh one would have.
+#[derive(Debug, Clone, Copy)]
+struct Globe7Day {
+    cd32: f64,
+    cd18: f64,
+    cd14: f64,
+    cd39: f64,
+    /// `t[0]`, the F10.7 effect.
+    t0: f64,
+    f1: f64,
+    f2: f64,
+    /// The daily-Ap function (unused, 0, under switch 9 = −1).
+    apdf: f64,
+}
+
+impl Globe7Day {
+    fn new(p: &[f64; 150], input: &ModelInput, flags: &Flags) -> Self {
+        let swc = &flags.swc;
+        let df = input.f107 - input.f107a;
+        let dfa = input.f107a - 150.0;
+        let apdf = if flags.sw[9] == -1.0 {
+            0.0
+        } else {
+            let apd = input.ap - 4.0;
+            let mut p44 = p[43];
+            let p45 = p[44];
+            if p44 < 0.0 {
+                p44 = 1.0e-5;
+            }
+            apd + (p45 - 1.0) * (apd + ((-p44 * apd).exp() - 1.0) / p44)
+        };
+        Self {
+            cd32: (DR * (input.doy - p[31])).cos(),
+            cd18: (2.0 * DR * (input.doy - p[17])).cos(),
+            cd14: (DR * (input.doy - p[13])).cos(),
+            cd39: (2.0 * DR * (input.doy - p[38])).cos(),
+            t0: p[19] * df * (1.0 + p[59] * dfa)
+                + p[20] * df * df
+                + p[21] * dfa
+                + p[29] * dfa.powf(2.0),
+            f1: 1.0 + (p[47] * dfa + p[19] * df + p[20] * df * df) * swc[1],
+            f2: 1.0 + (p[49] * dfa + p[19] * df + p[20] * df * df) * swc[1],
+            apdf,
+        }
+    }
+}
+
+/// The day's terms of one `glob7s` row (see [`Globe7Day`]).
+#[derive(Debug, Clone, Copy)]
+struct Glob7sDay {
+    cd32: f64,
+    cd18: f64,
+    cd14: f64,
+    cd39: f64,
+    /// The day-of-year factors of the longitudinal term `t[10]`: `1 + plg[0][1]·ab + c + d`.
+    lon_doy_ab: f64,
+    lon_doy_c: f64,
+    lon_doy_d: f64,
+}
+
+impl Glob7sDay {
+    fn new(p: &[f64; 100], input: &ModelInput, flags: &Flags) -> Self {
+        let (sw, swc) = (&flags.sw, &flags.swc);
+        // Read only by the longitudinal term, under switches 10 and 11.
+        let (lon_doy_ab, lon_doy_c, lon_doy_d) = if sw[10] == 0.0 || sw[11] == 0.0 {
+            (0.0, 0.0, 0.0)
+        } else {
+            (
+                p[80] * swc[5] * (DR * (input.doy - p[81])).cos()
+                    + p[85] * swc[6] * (2.0 * DR * (input.doy - p[86])).cos(),
+                p[83] * swc[3] * (DR * (input.doy - p[84])).cos(),
+                p[87] * swc[4] * (2.0 * DR * (input.doy - p[88])).cos(),
+            )
+        };
+        Self {
+            cd32: (DR * (input.doy - p[31])).cos(),
+            cd18: (2.0 * DR * (input.doy - p[17])).cos(),
+            cd14: (DR * (input.doy - p[13])).cos(),
+            cd39: (2.0 * DR * (input.doy - p[38])).cos(),
+            lon_doy_ab,
+            lon_doy_c,
+            lon_doy_d,
+        }
+    }
+}
+
+/// What the day's terms were computed for: day of year, F10.7, F10.7A, daily Ap (as bits)
+/// and the switches.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct DayKey {
+    bits: [u64; 4],
+    sw: [u64; 24],
+    swc: [u64; 24],
+}
+
+impl DayKey {
+    fn of(input: &ModelInput, flags: &Flags) -> Self {
+        Self {
+            bits: [input.doy, input.f107, input.f107a, input.ap].map(f64::to_bits),
+            sw: flags.sw.map(f64::to_bits),
+            swc: flags.swc.map(f64::to_bits),
+        }
+    }
+}
+
+/// The terms of the `globe7`/`glob7s` rows that change once a day (day of year, F10.7, Ap),
+/// filled row by row on first use and kept until the day, the solar and magnetic indices or the
+/// switches change. Along an orbit they are the same for ≈ 86 400 consecutive evaluations.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct DayCache {
+    key: Option<DayKey>,
+    globe7: [Option<Globe7Day>; 11],
+    glob7s: [Option<Glob7sDay>; 14],
+}
+
+impl DayCache {
+    /// Forgets the kept terms unless they were computed for `input`'s day, indices and `flags`.
+    fn prepare(&mut self, input: &ModelInput, flags: &Flags) {
+        let key = DayKey::of(input, flags);
+        if self.key != Some(key) {
+            *self = Self {
+                key: Some(key),
+                ..Self::default()
+            };
+        }
+    }
+
+    fn globe7(&mut self, row: Globe7Row, input: &ModelInput, flags: &Flags) -> Globe7Day {
+        *self.globe7[row.slot()].get_or_insert_with(|| Globe7Day::new(row.coeffs(), input, flags))
+    }
+
+    fn glob7s(&mut self, row: Glob7sRow, input: &ModelInput, flags: &Flags) -> Glob7sDay {
+        *self.glob7s[row.slot()].get_or_insert_with(|| Glob7sDay::new(row.coeffs(), input, flags))
+    }
+}
+
+/// Per-evaluation state: the globals of the C code, and the day's terms kept between
+/// evaluations.
+struct Context<'a> {
+    day: &'a mut DayCache,
     gsurf: f64,
     re: f64,
     dm28: f64,
@@ -119,11 +316,15 @@ struct Context {
     c3tloc: f64,
     apdf: f64,
     apt: [f64; 4],
+    /// `cos(DGTR g_long)` and `sin(DGTR g_long)`: the same in every `globe7`/`glob7s` call.
+    cos_lon: f64,
+    sin_lon: f64,
 }
 
-impl Context {
-    fn new() -> Self {
+impl<'a> Context<'a> {
+    fn new(day: &'a mut DayCache) -> Self {
         Self {
+            day,
             gsurf: 0.0,
             re: 0.0,
             dm28: 0.0,
@@ -143,6 +344,8 @@ impl Context {
             c3tloc: 0.0,
             apdf: 0.0,
             apt: [0.0; 4],
+            cos_lon: 0.0,
+            sin_lon: 0.0,
         }
     }
 
@@ -390,32 +593,37 @@ impl Context {
             self.s3tloc = (3.0 * HR * tloc).sin();
             self.c3tloc = (3.0 * HR * tloc).cos();
         }
+        // Read only under switch 10 (UT/longitude effects).
+        if flags.sw[10] != 0.0 {
+            self.cos_lon = (DGTR * input.g_long).cos();
+            self.sin_lon = (DGTR * input.g_long).sin();
+        }
         self.dfa = input.f107a - 150.0;
     }
 
     /// Port of `globe7`: the G(L) expansion of the upper thermosphere. Sets `apdf` (daily Ap
     /// mode) or `apt[0]` (3-hour history mode) for the `glob7s` calls that follow, as in C.
-    fn globe7(&mut self, p: &[f64; 150], input: &ModelInput, flags: &Flags) -> f64 {
+    fn globe7(&mut self, row: Globe7Row, input: &ModelInput, flags: &Flags) -> f64 {
+        let p = row.coeffs();
         let sw = &flags.sw;
         let swc = &flags.swc;
         let plg = self.plg;
         let mut t = [0.0; 15];
         let tloc = input.lst;
 
-        let cd32 = (DR * (input.doy - p[31])).cos();
-        let cd18 = (2.0 * DR * (input.doy - p[17])).cos();
-        let cd14 = (DR * (input.doy - p[13])).cos();
-        let cd39 = (2.0 * DR * (input.doy - p[38])).cos();
-
-        // F10.7 effect.
-        let df = input.f107 - input.f107a;
+        // The day-of-year harmonics and the F10.7 terms (the day's terms of this row).
+        let Globe7Day {
+            cd32,
+            cd18,
+            cd14,
+            cd39,
+            t0,
+            f1,
+            f2,
+            apdf,
+        } = self.day.globe7(row, input, flags);
         let dfa = self.dfa;
-        t[0] = p[19] * df * (1.0 + p[59] * dfa)
-            + p[20] * df * df
-            + p[21] * dfa
-            + p[29] * dfa.powf(2.0);
-        let f1 = 1.0 + (p[47] * dfa + p[19] * df + p[20] * df * df) * swc[1];
-        let f2 = 1.0 + (p[49] * dfa + p[19] * df + p[20] * df * df) * swc[1];
+        t[0] = t0;
 
         // Time independent.
         t[1] = (p[1] * plg[0][2] + p[2] * plg[0][4] + p[22] * plg[0][6])
@@ -482,13 +690,7 @@ impl Context {
                 }
             }
         } else {
-            let apd = input.ap - 4.0;
-            let mut p44 = p[43];
-            let p45 = p[44];
-            if p44 < 0.0 {
-                p44 = 1.0e-5;
-            }
-            self.apdf = apd + (p45 - 1.0) * (apd + ((-p44 * apd).exp() - 1.0) / p44);
+            self.apdf = apdf;
             if sw[9] != 0.0 {
                 t[8] = self.apdf
                     * (p[32]
@@ -516,7 +718,7 @@ impl Context {
                         + swc[5]
                             * (p[109] * plg[1][1] + p[110] * plg[1][3] + p[111] * plg[1][5])
                             * cd14)
-                        * (DGTR * input.g_long).cos()
+                        * self.cos_lon
                         + (p[90] * plg[1][2]
                             + p[91] * plg[1][4]
                             + p[92] * plg[1][6]
@@ -526,7 +728,7 @@ impl Context {
                             + swc[5]
                                 * (p[112] * plg[1][1] + p[113] * plg[1][3] + p[114] * plg[1][5])
                                 * cd14)
-                            * (DGTR * input.g_long).sin());
+                            * self.sin_lon);
             }
             // UT and mixed UT, longitude.
             if sw[12] != 0.0 {
@@ -592,17 +794,23 @@ impl Context {
 
     /// Port of `glob7s`: the G(L) expansion of the lower atmosphere. Uses `apdf`/`apt[0]` left
     /// by the last `globe7` call, as the C code does.
-    fn glob7s(&self, p: &[f64; 100], input: &ModelInput, flags: &Flags) -> f64 {
+    fn glob7s(&mut self, row: Glob7sRow, input: &ModelInput, flags: &Flags) -> f64 {
+        let p = row.coeffs();
         let sw = &flags.sw;
         let swc = &flags.swc;
-        let plg = &self.plg;
         // The C code checks the parameter set (p[99] == 2, or 0 which it overwrites with 2); the
         // tables are fixed and a unit test checks that every row passed here holds 2.
         let mut t = [0.0; 14];
-        let cd32 = (DR * (input.doy - p[31])).cos();
-        let cd18 = (2.0 * DR * (input.doy - p[17])).cos();
-        let cd14 = (DR * (input.doy - p[13])).cos();
-        let cd39 = (2.0 * DR * (input.doy - p[38])).cos();
+        let Glob7sDay {
+            cd32,
+            cd18,
+            cd14,
+            cd39,
+            lon_doy_ab,
+            lon_doy_c,
+            lon_doy_d,
+        } = self.day.glob7s(row, input, flags);
+        let plg = &self.plg;
 
         // F10.7.
         t[0] = p[21] * self.dfa;
@@ -651,26 +859,21 @@ impl Context {
         }
         // Longitudinal.
         if !(sw[10] == 0.0 || sw[11] == 0.0 || input.g_long <= -1000.0) {
-            t[10] = (1.0
-                + plg[0][1]
-                    * (p[80] * swc[5] * (DR * (input.doy - p[81])).cos()
-                        + p[85] * swc[6] * (2.0 * DR * (input.doy - p[86])).cos())
-                + p[83] * swc[3] * (DR * (input.doy - p[84])).cos()
-                + p[87] * swc[4] * (2.0 * DR * (input.doy - p[88])).cos())
+            t[10] = (1.0 + plg[0][1] * lon_doy_ab + lon_doy_c + lon_doy_d)
                 * ((p[64] * plg[1][2]
                     + p[65] * plg[1][4]
                     + p[66] * plg[1][6]
                     + p[74] * plg[1][1]
                     + p[75] * plg[1][3]
                     + p[76] * plg[1][5])
-                    * (DGTR * input.g_long).cos()
+                    * self.cos_lon
                     + (p[90] * plg[1][2]
                         + p[91] * plg[1][4]
                         + p[92] * plg[1][6]
                         + p[77] * plg[1][1]
                         + p[78] * plg[1][3]
                         + p[79] * plg[1][5])
-                        * (DGTR * input.g_long).sin());
+                        * self.sin_lon);
         }
         let mut tt = 0.0;
         for i in 0..14 {
@@ -691,7 +894,7 @@ impl Context {
 
         // Tinf variations are not important below ZA or ZN1(1).
         let tinf = if input.alt > zn1[0] {
-            PTM[0] * PT[0] * (1.0 + sw[16] * self.globe7(&PT, input, flags))
+            PTM[0] * PT[0] * (1.0 + sw[16] * self.globe7(Globe7Row::Pt, input, flags))
         } else {
             PTM[0] * PT[0]
         };
@@ -699,26 +902,26 @@ impl Context {
 
         // Gradient variations are not important below ZN1(5).
         let g0 = if input.alt > zn1[4] {
-            PTM[3] * PS[0] * (1.0 + sw[19] * self.globe7(&PS, input, flags))
+            PTM[3] * PS[0] * (1.0 + sw[19] * self.globe7(Globe7Row::Ps, input, flags))
         } else {
             PTM[3] * PS[0]
         };
-        let tlb = PTM[1] * (1.0 + sw[17] * self.globe7(&PD[3], input, flags)) * PD[3][0];
+        let tlb = PTM[1] * (1.0 + sw[17] * self.globe7(Globe7Row::Pd(3), input, flags)) * PD[3][0];
         let s = g0 / (tinf - tlb);
 
         // Lower-thermosphere temperature variations are not significant for density above 300 km.
         if input.alt < 300.0 {
             self.meso_tn1[1] =
-                PTM[6] * PTL[0][0] / (1.0 - sw[18] * self.glob7s(&PTL[0], input, flags));
+                PTM[6] * PTL[0][0] / (1.0 - sw[18] * self.glob7s(Glob7sRow::Ptl(0), input, flags));
             self.meso_tn1[2] =
-                PTM[2] * PTL[1][0] / (1.0 - sw[18] * self.glob7s(&PTL[1], input, flags));
+                PTM[2] * PTL[1][0] / (1.0 - sw[18] * self.glob7s(Glob7sRow::Ptl(1), input, flags));
             self.meso_tn1[3] =
-                PTM[7] * PTL[2][0] / (1.0 - sw[18] * self.glob7s(&PTL[2], input, flags));
-            self.meso_tn1[4] =
-                PTM[4] * PTL[3][0] / (1.0 - sw[18] * sw[20] * self.glob7s(&PTL[3], input, flags));
+                PTM[7] * PTL[2][0] / (1.0 - sw[18] * self.glob7s(Glob7sRow::Ptl(2), input, flags));
+            self.meso_tn1[4] = PTM[4] * PTL[3][0]
+                / (1.0 - sw[18] * sw[20] * self.glob7s(Glob7sRow::Ptl(3), input, flags));
             self.meso_tgn1[1] = PTM[8]
                 * PMA[8][0]
-                * (1.0 + sw[18] * sw[20] * self.glob7s(&PMA[8], input, flags))
+                * (1.0 + sw[18] * sw[20] * self.glob7s(Glob7sRow::Pma(8), input, flags))
                 * self.meso_tn1[4]
                 * self.meso_tn1[4]
                 / (PTM[4] * PTL[3][0]).powf(2.0);
@@ -732,15 +935,12 @@ impl Context {
         }
 
         // N2 variation factor at Zlb.
-        let g28 = sw[21] * self.globe7(&PD[2], input, flags);
+        let g28 = sw[21] * self.globe7(Globe7Row::Pd(2), input, flags);
+        // `cos(DR (doy − PT[13]))`: the `cd14` of the PT row, the same expression.
+        let zhf_cd14 = self.day.globe7(Globe7Row::Pt, input, flags).cd14;
 
         // Variation of turbopause height.
-        let zhf = PDL[1][24]
-            * (1.0
-                + sw[5]
-                    * PDL[0][24]
-                    * (DGTR * input.g_lat).sin()
-                    * (DR * (input.doy - PT[13])).cos());
+        let zhf = PDL[1][24] * (1.0 + sw[5] * PDL[0][24] * self.plg[0][1] * zhf_cd14);
         output.t[0] = tinf;
         let xmm = PDM[2][4];
         let z = input.alt;
@@ -769,7 +969,7 @@ impl Context {
         }
 
         // ---- He density ----
-        let g4 = sw[21] * self.globe7(&PD[0], input, flags);
+        let g4 = sw[21] * self.globe7(Globe7Row::Pd(0), input, flags);
         let db04 = PDM[0][0] * g4.exp() * PD[0][0];
         output.d[0] = self
             .densu(z, db04, tinf, tlb, 4.0, alpha[0], zlb, s, &zn1)
@@ -800,7 +1000,7 @@ impl Context {
         }
 
         // ---- O density ----
-        let g16 = sw[21] * self.globe7(&PD[1], input, flags);
+        let g16 = sw[21] * self.globe7(Globe7Row::Pd(1), input, flags);
         let db16 = PDM[1][0] * g16.exp() * PD[1][0];
         output.d[1] = self
             .densu(z, db16, tinf, tlb, 16.0, alpha[1], zlb, s, &zn1)
@@ -836,7 +1036,7 @@ impl Context {
         }
 
         // ---- O2 density ----
-        let g32 = sw[21] * self.globe7(&PD[4], input, flags);
+        let g32 = sw[21] * self.globe7(Globe7Row::Pd(4), input, flags);
         let db32 = PDM[3][0] * g32.exp() * PD[4][0];
         output.d[3] = self
             .densu(z, db32, tinf, tlb, 32.0, alpha[3], zlb, s, &zn1)
@@ -874,7 +1074,7 @@ impl Context {
         }
 
         // ---- Ar density ----
-        let g40 = sw[21] * self.globe7(&PD[5], input, flags);
+        let g40 = sw[21] * self.globe7(Globe7Row::Pd(5), input, flags);
         let db40 = PDM[4][0] * g40.exp() * PD[5][0];
         output.d[4] = self
             .densu(z, db40, tinf, tlb, 40.0, alpha[4], zlb, s, &zn1)
@@ -904,7 +1104,7 @@ impl Context {
         }
 
         // ---- H density ----
-        let g1 = sw[21] * self.globe7(&PD[6], input, flags);
+        let g1 = sw[21] * self.globe7(Globe7Row::Pd(6), input, flags);
         let db01 = PDM[5][0] * g1.exp() * PD[6][0];
         output.d[6] = self
             .densu(z, db01, tinf, tlb, 1.0, alpha[6], zlb, s, &zn1)
@@ -939,7 +1139,7 @@ impl Context {
         }
 
         // ---- N density ----
-        let g14 = sw[21] * self.globe7(&PD[7], input, flags);
+        let g14 = sw[21] * self.globe7(Globe7Row::Pd(7), input, flags);
         let db14 = PDM[6][0] * g14.exp() * PD[7][0];
         output.d[7] = self
             .densu(z, db14, tinf, tlb, 14.0, alpha[7], zlb, s, &zn1)
@@ -974,7 +1174,7 @@ impl Context {
         }
 
         // ---- Anomalous O density ----
-        let g16h = sw[21] * self.globe7(&PD[8], input, flags);
+        let g16h = sw[21] * self.globe7(Globe7Row::Pd(8), input, flags);
         let db16h = PDM[7][0] * g16h.exp() * PD[8][0];
         let tho = PDM[7][9] * PDL[0][6];
         let dd = self
@@ -1004,12 +1204,17 @@ impl Context {
 
 /// Port of `gtd7`: neutral atmosphere from the surface to the lower exosphere, CGS output,
 /// total mass density without anomalous oxygen. `input` must be valid (checked by the caller).
-pub(crate) fn gtd7(input: &ModelInput, flags: &Flags) -> RawOutput {
+///
+/// `day` holds the terms that depend only on the day of year, F10.7, Ap and the switches
+/// ([`DayCache`]); it is refreshed here when any of them changed, so the result does not depend
+/// on what `day` held.
+pub(crate) fn gtd7(input: &ModelInput, flags: &Flags, day: &mut DayCache) -> RawOutput {
     let sw = &flags.sw;
     let zn3 = [32.5, 20.0, 15.0, 10.0, 0.0];
     let zn2 = [72.5, 55.0, 45.0, 32.5];
     let zmix = 62.5;
-    let mut ctx = Context::new();
+    day.prepare(input, flags);
+    let mut ctx = Context::new(day);
     ctx.set_harmonics(input, flags);
 
     // Latitude variation of gravity (none for sw[2] = 0).
@@ -1042,13 +1247,15 @@ pub(crate) fn gtd7(input: &ModelInput, flags: &Flags) -> RawOutput {
     // and gradients at the end nodes; inverse temperature is linear in spherical harmonics.
     ctx.meso_tgn2[0] = ctx.meso_tgn1[1];
     ctx.meso_tn2[0] = ctx.meso_tn1[4];
-    ctx.meso_tn2[1] = PMA[0][0] * PAVGM[0] / (1.0 - sw[20] * ctx.glob7s(&PMA[0], input, flags));
-    ctx.meso_tn2[2] = PMA[1][0] * PAVGM[1] / (1.0 - sw[20] * ctx.glob7s(&PMA[1], input, flags));
-    ctx.meso_tn2[3] =
-        PMA[2][0] * PAVGM[2] / (1.0 - sw[20] * sw[22] * ctx.glob7s(&PMA[2], input, flags));
+    ctx.meso_tn2[1] =
+        PMA[0][0] * PAVGM[0] / (1.0 - sw[20] * ctx.glob7s(Glob7sRow::Pma(0), input, flags));
+    ctx.meso_tn2[2] =
+        PMA[1][0] * PAVGM[1] / (1.0 - sw[20] * ctx.glob7s(Glob7sRow::Pma(1), input, flags));
+    ctx.meso_tn2[3] = PMA[2][0] * PAVGM[2]
+        / (1.0 - sw[20] * sw[22] * ctx.glob7s(Glob7sRow::Pma(2), input, flags));
     ctx.meso_tgn2[1] = PAVGM[8]
         * PMA[9][0]
-        * (1.0 + sw[20] * sw[22] * ctx.glob7s(&PMA[9], input, flags))
+        * (1.0 + sw[20] * sw[22] * ctx.glob7s(Glob7sRow::Pma(9), input, flags))
         * ctx.meso_tn2[3]
         * ctx.meso_tn2[3]
         / (PMA[2][0] * PAVGM[2]).powf(2.0);
@@ -1057,13 +1264,17 @@ pub(crate) fn gtd7(input: &ModelInput, flags: &Flags) -> RawOutput {
     if input.alt <= zn3[0] {
         // Lower stratosphere and troposphere (below zn3[0]).
         ctx.meso_tgn3[0] = ctx.meso_tgn2[1];
-        ctx.meso_tn3[1] = PMA[3][0] * PAVGM[3] / (1.0 - sw[22] * ctx.glob7s(&PMA[3], input, flags));
-        ctx.meso_tn3[2] = PMA[4][0] * PAVGM[4] / (1.0 - sw[22] * ctx.glob7s(&PMA[4], input, flags));
-        ctx.meso_tn3[3] = PMA[5][0] * PAVGM[5] / (1.0 - sw[22] * ctx.glob7s(&PMA[5], input, flags));
-        ctx.meso_tn3[4] = PMA[6][0] * PAVGM[6] / (1.0 - sw[22] * ctx.glob7s(&PMA[6], input, flags));
+        ctx.meso_tn3[1] =
+            PMA[3][0] * PAVGM[3] / (1.0 - sw[22] * ctx.glob7s(Glob7sRow::Pma(3), input, flags));
+        ctx.meso_tn3[2] =
+            PMA[4][0] * PAVGM[4] / (1.0 - sw[22] * ctx.glob7s(Glob7sRow::Pma(4), input, flags));
+        ctx.meso_tn3[3] =
+            PMA[5][0] * PAVGM[5] / (1.0 - sw[22] * ctx.glob7s(Glob7sRow::Pma(5), input, flags));
+        ctx.meso_tn3[4] =
+            PMA[6][0] * PAVGM[6] / (1.0 - sw[22] * ctx.glob7s(Glob7sRow::Pma(6), input, flags));
         ctx.meso_tgn3[1] = PMA[7][0]
             * PAVGM[7]
-            * (1.0 + sw[22] * ctx.glob7s(&PMA[7], input, flags))
+            * (1.0 + sw[22] * ctx.glob7s(Glob7sRow::Pma(7), input, flags))
             * ctx.meso_tn3[4]
             * ctx.meso_tn3[4]
             / (PMA[6][0] * PAVGM[6]).powf(2.0);

@@ -70,7 +70,7 @@ use adcs_environment::{
 };
 use adcs_geomag::{Model, ModelKind};
 use adcs_messages::{MAX_WHEELS, SensorFrame, Truth, WheelCommand, WheelTelemetry};
-use adcs_nrlmsise00::{Input, Switches, evaluate, local_solar_time_h};
+use adcs_nrlmsise00::{Evaluator, Input, Switches, local_solar_time_h};
 use adcs_power::{Battery, PowerParams, generation_w};
 use adcs_sensors::gyro::{Gyro, GyroParams};
 use adcs_sensors::magnetometer::{Magnetometer, MagnetometerConditions, MagnetometerParams};
@@ -379,6 +379,8 @@ pub struct Plant {
     spacecraft: Spacecraft,
     wheels: Vec<MountedWheel>,
     magnetic: Model,
+    /// NRLMSISE-00, keeping the terms that change once a day between steps (same bits).
+    atmosphere: Evaluator,
     panels: Vec<Panel>,
     deployed: bool,
     gyro_coarse: Option<Gyro>,
@@ -528,6 +530,7 @@ impl Plant {
             wheels_powered: true,
             survival: false,
             last_power: PowerSample::default(),
+            atmosphere: Evaluator::new(),
             setup,
         };
         if let Some(p) = &plant.setup.power {
@@ -803,7 +806,7 @@ impl Plant {
     }
 
     /// The slow models evaluated at step `k` (full rate: no interpolation).
-    fn slow_sample(&self, k: u64) -> Result<SlowSample, PlantError> {
+    fn slow_sample(&mut self, k: u64) -> Result<SlowSample, PlantError> {
         let t = SimTime::from_nanos(self.step_nanos(k));
         let state = self.setup.orbit.state_at(t);
         let epoch = self.setup.orbit.epoch_at(t);
@@ -832,7 +835,8 @@ impl Plant {
                 w.ap,
             );
             input.lst_h = local_solar_time_h(ut, lon);
-            evaluate(&input, &Switches::default())
+            self.atmosphere
+                .evaluate(&input, &Switches::default())
                 .map_err(|e| model_err(k, "NRLMSISE-00")(&e))?
                 .rho_kg_m3()
         } else {

@@ -332,7 +332,7 @@ fn slow_environment_errors(period_s: f64) -> (f64, f64, f64) {
     s.environment_update_period_s = period_s;
     let mut slow = Plant::new(s.clone()).unwrap();
     s.environment_update_period_s = 1.0;
-    let full = Plant::new(s).unwrap();
+    let mut full = Plant::new(s).unwrap();
     assert_eq!(
         (slow.slow_period_steps, full.slow_period_steps),
         (period_s as u64, 1)

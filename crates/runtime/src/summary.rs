@@ -307,26 +307,34 @@ impl Metrics {
     }
 
     /// The time series as CSV.
+    ///
+    /// The bytes of `format!` with `{}`, `{:.6}` and `{:.6e}`, written by `adcs_numfmt`
+    /// (exact integer arithmetic, several times faster; the file is written after the run).
     pub fn to_csv(&self) -> String {
-        let opt = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:.6}"));
-        let mut out = String::from(
+        use adcs_numfmt::{write_display, write_fixed, write_sci};
+        use std::fmt::Write;
+        let mut out = String::with_capacity(100 * (self.samples.len() + 1));
+        out.push_str(
             "t_s,roll_deg,pitch_deg,yaw_deg,pointing_error_deg,estimation_error_deg,rate_deg_s,epsilon,main_mode,sensors_valid,eclipse\n",
         );
         for s in &self.samples {
-            out.push_str(&format!(
-                "{},{:.6},{:.6},{:.6},{},{},{:.6},{:.6e},{},{},{}\n",
-                s.t_s,
-                s.euler123_lvlh_deg[0],
-                s.euler123_lvlh_deg[1],
-                s.euler123_lvlh_deg[2],
-                opt(s.pointing_error_deg),
-                opt(s.estimation_error_deg),
-                s.rate_deg_s,
-                s.epsilon,
-                s.main_mode,
-                s.sensors_valid,
-                s.eclipse
-            ));
+            write_display(&mut out, s.t_s);
+            for v in s.euler123_lvlh_deg {
+                out.push(',');
+                write_fixed(&mut out, v, 6);
+            }
+            for v in [s.pointing_error_deg, s.estimation_error_deg] {
+                out.push(',');
+                if let Some(v) = v {
+                    write_fixed(&mut out, v, 6);
+                }
+            }
+            out.push(',');
+            write_fixed(&mut out, s.rate_deg_s, 6);
+            out.push(',');
+            write_sci(&mut out, s.epsilon, 6);
+            // Writing into a String cannot fail.
+            let _ = writeln!(out, ",{},{},{}", s.main_mode, s.sensors_valid, s.eclipse);
         }
         out
     }
