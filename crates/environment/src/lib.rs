@@ -49,5 +49,5 @@ pub use orbit::{
     KeplerElements, NodePass, Orbit, OrbitError, PropagationOptions, StateVector,
     SunSynchronousSpec,
 };
-pub use sun::{SunPosition, sun_gci};
+pub use sun::{SunPosition, sun_gci, sun_unit_and_distance_from_jd};
 pub use time::{Epoch, JulianDate, SimTime, TimeError, gmst_rad, julian_date, parse_utc};

@@ -64,6 +64,49 @@ pub fn sun_gci(epoch: &Epoch) -> SunPosition {
 /// Sun position at a two-part Julian date (eq. 38–46, corrected).
 #[must_use]
 pub fn sun_gci_from_jd(jd: &JulianDate) -> SunPosition {
+    let e = ecliptic_position(jd);
+    let (sl, cl) = (e.sin_lambda, e.cos_lambda);
+    let (se, ce) = (e.sin_eps, e.cos_eps);
+    SunPosition {
+        unit_gci: e.unit_gci(),
+        distance_m: e.r_au * AU_M,
+        ecliptic_longitude_rad: e.lambda_rad,
+        right_ascension_rad: (ce * sl).atan2(cl).rem_euclid(TAU),
+        declination_rad: (se * sl).asin(),
+    }
+}
+
+/// The Sun's unit vector in GCI and its distance \[m\] at a two-part Julian date: exactly the
+/// `unit_gci` and `distance_m` of [`sun_gci_from_jd`], without its right ascension and
+/// declination (an `atan2` and an `asin` the plant's every-step environment does not read).
+#[must_use]
+pub fn sun_unit_and_distance_from_jd(jd: &JulianDate) -> (Vector3<f64>, f64) {
+    let e = ecliptic_position(jd);
+    (e.unit_gci(), e.r_au * AU_M)
+}
+
+/// Eq. 38–46 up to the rotation into GCI.
+struct Ecliptic {
+    lambda_rad: f64,
+    r_au: f64,
+    sin_lambda: f64,
+    cos_lambda: f64,
+    sin_eps: f64,
+    cos_eps: f64,
+}
+
+impl Ecliptic {
+    /// eq. 46 corrected: rotate the ecliptic direction (cos λ, sin λ, 0) about x by −ε.
+    fn unit_gci(&self) -> Vector3<f64> {
+        Vector3::new(
+            self.cos_lambda,
+            self.cos_eps * self.sin_lambda,
+            self.sin_eps * self.sin_lambda,
+        )
+    }
+}
+
+fn ecliptic_position(jd: &JulianDate) -> Ecliptic {
     let n = jd.days_since_j2000();
     let l_deg = (280.460 + 0.985_647_4 * n).rem_euclid(360.0);
     let g_rad = (357.528 + 0.985_600_3 * n).rem_euclid(360.0).to_radians();
@@ -73,22 +116,39 @@ pub fn sun_gci_from_jd(jd: &JulianDate) -> SunPosition {
     // eq. 42 with the corrected coefficient 0.01671.
     let r_au = 1.000_14 - 0.016_71 * g_rad.cos() - 0.000_14 * (2.0 * g_rad).cos();
     let eps_rad = (23.439 - 0.000_000_4 * n).to_radians();
-    let (sl, cl) = lambda_rad.sin_cos();
-    let (se, ce) = eps_rad.sin_cos();
-    // eq. 46 corrected: rotate the ecliptic direction (cos λ, sin λ, 0) about x by −ε.
-    let unit_gci = Vector3::new(cl, ce * sl, se * sl);
-    SunPosition {
-        unit_gci,
-        distance_m: r_au * AU_M,
-        ecliptic_longitude_rad: lambda_rad,
-        right_ascension_rad: (ce * sl).atan2(cl).rem_euclid(TAU),
-        declination_rad: (se * sl).asin(),
+    let (sin_lambda, cos_lambda) = lambda_rad.sin_cos();
+    let (sin_eps, cos_eps) = eps_rad.sin_cos();
+    Ecliptic {
+        lambda_rad,
+        r_au,
+        sin_lambda,
+        cos_lambda,
+        sin_eps,
+        cos_eps,
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The plant's every-step call gives `sun_gci_from_jd`'s direction and distance bit for bit
+    /// (one shared computation), over 40 years at irregular instants.
+    #[test]
+    fn unit_and_distance_are_those_of_the_full_position() {
+        for k in 0..20_000u32 {
+            let jd = JulianDate {
+                jd0_days: 2_451_544.5 + f64::from(k) * 0.73,
+                day_fraction: f64::from(k % 997) / 997.0,
+            };
+            let full = sun_gci_from_jd(&jd);
+            let (unit, distance) = sun_unit_and_distance_from_jd(&jd);
+            for (a, b) in unit.iter().zip(full.unit_gci.iter()) {
+                assert_eq!(a.to_bits(), b.to_bits(), "{jd:?}");
+            }
+            assert_eq!(distance.to_bits(), full.distance_m.to_bits(), "{jd:?}");
+        }
+    }
 
     /// Reference directions from astropy, mean equator and equinox of date, geocentric, apparent.
     ///

@@ -65,8 +65,9 @@ use adcs_disturbances::{
 };
 use adcs_dynamics::{Rotor, RotorId, Spacecraft, WheelCoupling};
 use adcs_environment::{
-    EclipseParams, Epoch, Orbit, SimTime, SunPosition, eclipse, frames, gmst_rad, sun_gci,
-    time::{day_of_year, decimal_year, ut_seconds_of_day},
+    EclipseParams, Epoch, Orbit, SimTime, SunPosition, eclipse, frames, julian_date,
+    sun_unit_and_distance_from_jd,
+    time::{day_of_year, decimal_year, gmst82_rad, ut_seconds_of_day},
 };
 use adcs_geomag::{Model, ModelKind};
 use adcs_messages::{MAX_WHEELS, SensorFrame, Truth, WheelCommand, WheelTelemetry};
@@ -810,8 +811,10 @@ impl Plant {
         let t = SimTime::from_nanos(self.step_nanos(k));
         let state = self.setup.orbit.state_at(t);
         let epoch = self.setup.orbit.epoch_at(t);
-        let gmst = gmst_rad(&epoch);
-        let sun = sun_gci(&epoch);
+        // One Julian date for GMST and the Sun (what `gmst_rad` and `sun_gci` compute each).
+        let jd = julian_date(&epoch);
+        let gmst = gmst82_rad(jd.jd0_days, jd.day_fraction);
+        let (sun_unit_gci, sun_distance_m) = sun_unit_and_distance_from_jd(&jd);
         let r_ecef = frames::gci_to_ecef_position(&state.r_gci_m, gmst);
         let b_ecef = self
             .magnetic
@@ -843,8 +846,8 @@ impl Plant {
             0.0
         };
         Ok(SlowSample {
-            sun_gci: sun.unit_gci,
-            sun_distance_m: sun.distance_m,
+            sun_gci: sun_unit_gci,
+            sun_distance_m,
             b_gci_t: b_gci,
             density_kg_m3,
         })
