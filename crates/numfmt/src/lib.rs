@@ -177,6 +177,16 @@ pub fn write_sci(out: &mut String, v: f64, precision: usize) {
             } else if n < lowest {
                 k -= 1;
             } else {
+                // A too-high k can still give `lowest` by rounding up (9.999…e-8 on the 1e-7
+                // grid): the value's own exponent is the lower one when its digits fit there.
+                let Some(finer) = scaled_round(m, e, k - 1 - precision as i32) else {
+                    break;
+                };
+                let (n, k) = if finer < beyond {
+                    (finer, k - 1)
+                } else {
+                    (n, k)
+                };
                 if negative {
                     out.push('-');
                 }
