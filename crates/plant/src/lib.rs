@@ -65,12 +65,13 @@ use adcs_disturbances::{
 };
 use adcs_dynamics::{Rotor, RotorId, Spacecraft, WheelCoupling};
 use adcs_environment::{
-    EclipseParams, Epoch, Orbit, SimTime, SunPosition, eclipse, frames, gmst_rad, sun_gci,
-    time::{day_of_year, decimal_year, ut_seconds_of_day},
+    EclipseParams, Epoch, Orbit, SimTime, SunPosition, eclipse, frames, julian_date,
+    sun_unit_and_distance_from_jd,
+    time::{day_of_year, decimal_year, gmst82_rad, ut_seconds_of_day},
 };
 use adcs_geomag::{Model, ModelKind};
 use adcs_messages::{MAX_WHEELS, SensorFrame, Truth, WheelCommand, WheelTelemetry};
-use adcs_nrlmsise00::{Input, Switches, evaluate, local_solar_time_h};
+use adcs_nrlmsise00::{Evaluator, Input, Switches, local_solar_time_h};
 use adcs_power::{Battery, PowerParams, generation_w};
 use adcs_sensors::gyro::{Gyro, GyroParams};
 use adcs_sensors::magnetometer::{Magnetometer, MagnetometerConditions, MagnetometerParams};
@@ -379,6 +380,8 @@ pub struct Plant {
     spacecraft: Spacecraft,
     wheels: Vec<MountedWheel>,
     magnetic: Model,
+    /// NRLMSISE-00, keeping the terms that change once a day between steps (same bits).
+    atmosphere: Evaluator,
     panels: Vec<Panel>,
     deployed: bool,
     gyro_coarse: Option<Gyro>,
@@ -528,6 +531,7 @@ impl Plant {
             wheels_powered: true,
             survival: false,
             last_power: PowerSample::default(),
+            atmosphere: Evaluator::new(),
             setup,
         };
         if let Some(p) = &plant.setup.power {
@@ -803,12 +807,14 @@ impl Plant {
     }
 
     /// The slow models evaluated at step `k` (full rate: no interpolation).
-    fn slow_sample(&self, k: u64) -> Result<SlowSample, PlantError> {
+    fn slow_sample(&mut self, k: u64) -> Result<SlowSample, PlantError> {
         let t = SimTime::from_nanos(self.step_nanos(k));
         let state = self.setup.orbit.state_at(t);
         let epoch = self.setup.orbit.epoch_at(t);
-        let gmst = gmst_rad(&epoch);
-        let sun = sun_gci(&epoch);
+        // One Julian date for GMST and the Sun (what `gmst_rad` and `sun_gci` compute each).
+        let jd = julian_date(&epoch);
+        let gmst = gmst82_rad(jd.jd0_days, jd.day_fraction);
+        let (sun_unit_gci, sun_distance_m) = sun_unit_and_distance_from_jd(&jd);
         let r_ecef = frames::gci_to_ecef_position(&state.r_gci_m, gmst);
         let b_ecef = self
             .magnetic
@@ -832,15 +838,16 @@ impl Plant {
                 w.ap,
             );
             input.lst_h = local_solar_time_h(ut, lon);
-            evaluate(&input, &Switches::default())
+            self.atmosphere
+                .evaluate(&input, &Switches::default())
                 .map_err(|e| model_err(k, "NRLMSISE-00")(&e))?
                 .rho_kg_m3()
         } else {
             0.0
         };
         Ok(SlowSample {
-            sun_gci: sun.unit_gci,
-            sun_distance_m: sun.distance_m,
+            sun_gci: sun_unit_gci,
+            sun_distance_m,
             b_gci_t: b_gci,
             density_kg_m3,
         })
